@@ -1,0 +1,27 @@
+# The test suite: GoogleTest executables registered with CTest, labelled
+#   unit         fast tests of pieces; also run under ASan+UBSan by scripts/test
+#   validation   physics against analytic or published values
+#   integration  the real executables, started as a user would
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# lbfea_add_test(<name> SOURCES <files...> LIBS <targets...> LABELS <labels...> [TIMEOUT <s>])
+# Each TEST() becomes its own CTest test, carrying the labels.
+function(lbfea_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    LBFEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LBFEA_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+foreach(sub foundation fluid solid coupling)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,10 @@
+lbfea_add_test(foundation_case_file_test SOURCES case_file_test.cpp LIBS lbfea::coupling LABELS unit)
+lbfea_add_test(foundation_io_test SOURCES io_test.cpp LIBS lbfea::coupling lbfea::hdf5 LABELS unit)
+add_test(NAME foundation.layout_boundaries
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_boundaries.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(foundation.layout_boundaries PROPERTIES LABELS unit)
+# The command-line contract, through the real executables (needs lbfea-fluid and cases/poiseuille.toml).
+if(TARGET lbfea-fluid)
+  lbfea_add_test(foundation_cli_test SOURCES cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
+  add_dependencies(foundation_cli_test lbfea lbfea-fluid)
+endif()

@@ -1,0 +1,125 @@
+// The run contract through the real executables, as a user meets it: exit statuses, error messages
+// that name file:line and suggest a fix, nothing written on bad input, and the run folder's files.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string output;
+};
+
+Result run(const std::string& cmd) {
+  Result r;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
+  int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+const std::string kBin = std::string(LBFEA_BINARY_DIR) + "/bin/";
+const std::string kCases = std::string(LBFEA_SOURCE_DIR) + "/cases/";
+
+fs::path scratch(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("lbfea_cli_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d / name;
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  fs::path p = scratch(name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(Cli, MisspeltKeyExits2WithLineAndSuggestionAndWritesNothing) {
+  // The "done when": a misspelt key gives exit 2 with file:line and a suggestion.
+  std::string text = read(kCases + "poiseuille.toml");
+  auto pos = text.find("\n[fluid]\n");
+  ASSERT_NE(pos, std::string::npos) << "cases/poiseuille.toml must have a [fluid] section";
+  std::size_t line = 1 + std::count(text.begin(), text.begin() + pos + 9, '\n');
+  text.insert(pos + 9, "tua = 0.9\n");
+  fs::path c = write("typo.toml", text);
+  fs::path out = scratch("typo_out");
+  auto r = run(kBin + "lbfea run " + c.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("typo.toml:" + std::to_string(line) + ": unknown key fluid.tua (did you mean fluid.tau?)"),
+            std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "bad input must not create the run folder";
+}
+
+TEST(Cli, OutOfRangeOverrideExits2) {
+  fs::path out = scratch("range_out");
+  auto r = run(kBin + "lbfea run " + kCases + "poiseuille.toml --set fluid.tau=0.5 --out " + out.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--set fluid.tau=0.5: fluid.tau = 0.5 must be > 0.5"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, CaseWithoutComponentsExits2) {
+  fs::path c = write("empty.toml", "# nothing\n[run]\nsteps = 1\n");
+  auto r = run(kBin + "lbfea run " + c.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("neither a [fluid] nor a [solid]"), std::string::npos) << r.output;
+}
+
+TEST(Cli, BrokenTomlExits2NamingTheFile) {
+  fs::path c = write("broken.toml", "[fluid\nnx = 3\n");
+  auto r = run(kBin + "lbfea run " + c.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("broken.toml"), std::string::npos) << r.output;
+}
+
+TEST(Cli, MissingCaseFileExits2) {
+  auto r = run(kBin + "lbfea run /nonexistent/none.toml");
+  EXPECT_EQ(r.status, 2) << r.output;
+}
+
+TEST(Cli, FluidRunWritesTheRunFolder) {
+  // A short fluid-only run writes case.resolved.toml, run.log and summary.json with the contract's fields.
+  fs::path out = scratch("fluid_out");
+  auto r = run(kBin + "lbfea run " + kCases + "poiseuille.toml --steps 20 --quiet --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(fs::exists(out / "case.resolved.toml"));
+  ASSERT_TRUE(fs::exists(out / "run.log"));
+  auto j = nlohmann::json::parse(read(out / "summary.json"));
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_EQ(j["case"], "poiseuille");
+  EXPECT_EQ(j["steps"], 20);
+  EXPECT_TRUE(j["wall_seconds"].is_number());
+  EXPECT_TRUE(j["metrics"].is_object());
+  // The resolved case is itself a valid case that runs.
+  auto again = run(kBin + "lbfea check " + (out / "case.resolved.toml").string());
+  EXPECT_EQ(again.status, 0) << again.output;
+}
+
+TEST(Cli, CheckValidatesWithoutRunning) {
+  fs::path out = scratch("check_out");
+  auto r = run(kBin + "lbfea check " + kCases + "poiseuille.toml --out " + out.string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
