@@ -1,5 +1,6 @@
 #include "coupling_protocol/io/h5.hpp"
 
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -168,6 +169,30 @@ double H5Reader::attribute_double(const std::string& name) const {
   H5Aclose(a);
   if (st < 0) throw InputError(path_.string() + ": attribute " + name + " is not a number");
   return v;
+}
+
+std::string H5Reader::attribute_string(const std::string& name) const {
+  hid_t f = static_cast<hid_t>(file_);
+  if (H5Aexists(f, name.c_str()) <= 0) throw InputError(path_.string() + ": attribute " + name + " is missing");
+  hid_t a = H5Aopen(f, name.c_str(), H5P_DEFAULT);
+  hid_t type = H5Aget_type(a);
+  std::string out;
+  if (H5Tget_class(type) == H5T_STRING && !H5Tis_variable_str(type)) {
+    out.resize(H5Tget_size(type));
+    hid_t mem = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mem, out.size());
+    herr_t st = H5Aread(a, mem, out.data());
+    H5Tclose(mem);
+    if (st < 0) out.clear();
+    out.resize(std::strlen(out.c_str()));
+  } else {
+    H5Tclose(type);
+    H5Aclose(a);
+    throw InputError(path_.string() + ": attribute " + name + " is not a fixed-length string");
+  }
+  H5Tclose(type);
+  H5Aclose(a);
+  return out;
 }
 
 XdmfSeries::XdmfSeries(fs::path xmf_path, std::string collection_name)

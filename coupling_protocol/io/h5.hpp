@@ -53,6 +53,7 @@ class H5Reader {
   std::vector<std::int32_t> read_int32(const std::string& dataset) const;
   std::vector<std::uint8_t> read_uint8(const std::string& dataset) const;
   double attribute_double(const std::string& name) const;
+  std::string attribute_string(const std::string& name) const;
 
  private:
   std::filesystem::path path_;

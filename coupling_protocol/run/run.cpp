@@ -100,7 +100,7 @@ void StatusLine::finish(long step) {
 namespace {
 
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_signal(int) { g_interrupted.store(true); }
+void on_interrupt_signal(int) { g_interrupted.store(true); }
 
 void write_summary(const fs::path& dir, const std::string& status, const std::string& case_name, long steps,
                    double wall, const nlohmann::json& metrics, const std::string& message) {
@@ -174,8 +174,8 @@ int run_solver_main(int argc, char** argv, SolverInfo info, const RunBody& body)
   }
   folder->log().info("case " + c->path().string() + " -> " + folder->dir().string());
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_interrupt_signal);
+  std::signal(SIGTERM, on_interrupt_signal);
   const long n_steps = c->table("run").integer("steps");
   StatusLine status(info.program, n_steps, c->table("run").real("status_interval_s"), !opt.quiet);
   RunContext ctx{*c, *folder, n_steps, opt, g_interrupted, status};

@@ -30,6 +30,7 @@ TEST(H5, WritesAtomicallyAndReadsBackBitForBit) {
     f.write("fluid/density", rho.data(), {2, 3});
     f.write("ids", ids.data(), {3});
     f.attribute("time", 12.5);
+    f.attribute("case", std::string("[fluid]\nnx = 8\n"));
     EXPECT_FALSE(fs::exists(p)) << "the final name must not exist before commit";
     f.commit();
   }
@@ -40,6 +41,8 @@ TEST(H5, WritesAtomicallyAndReadsBackBitForBit) {
   EXPECT_EQ(r.read_double("fluid/density"), rho);
   EXPECT_EQ(r.read_int32("ids"), ids);
   EXPECT_DOUBLE_EQ(r.attribute_double("time"), 12.5);
+  EXPECT_EQ(r.attribute_string("case"), "[fluid]\nnx = 8\n");
+  EXPECT_THROW(r.attribute_string("time"), InputError);
   EXPECT_FALSE(r.has("fluid/missing"));
   EXPECT_FALSE(r.has("nogroup/missing"));
 }

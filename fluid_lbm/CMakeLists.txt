@@ -1,0 +1,13 @@
+# lbfea::fluid — the D3Q19 lattice-Boltzmann solver (paper section 2.1) and bin/lbfea-fluid.
+file(GLOB_RECURSE LBFEA_FLUID_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER LBFEA_FLUID_SOURCES EXCLUDE REGEX "/(main|bench/.*)\\.cpp$")
+add_library(lbfea_fluid STATIC ${LBFEA_FLUID_SOURCES})
+add_library(lbfea::fluid ALIAS lbfea_fluid)
+target_link_libraries(lbfea_fluid PUBLIC lbfea::coupling OpenMP::OpenMP_CXX)
+
+add_executable(lbfea-fluid main.cpp)
+target_link_libraries(lbfea-fluid PRIVATE lbfea::fluid)
+
+# The bandwidth and MLUPS benchmark behind scripts/bench-lbm.
+add_executable(bench-lbm-bin bench/bench_lbm.cpp)
+target_link_libraries(bench-lbm-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)

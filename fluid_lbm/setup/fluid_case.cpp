@@ -1,0 +1,169 @@
+#include "fluid_lbm/setup/fluid_case.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "fluid_lbm/analytic/analytic.hpp"
+
+namespace lbfea::fluid {
+namespace {
+
+const char* kFaceKeys[6] = {"x_low", "x_high", "y_low", "y_high", "z_low", "z_high"};
+
+FaceKind face_kind(const std::string& s) {
+  if (s == "wall") return FaceKind::Wall;
+  if (s == "moving_wall") return FaceKind::MovingWall;
+  return FaceKind::Periodic;
+}
+
+}  // namespace
+
+coupling::Schema fluid_schema() {
+  auto schema = coupling::Schema::with_common_sections();
+  auto& f = schema.section("fluid", "the D3Q19 lattice-Boltzmann fluid (lattice units)");
+  for (const char* n : {"nx", "ny", "nz"})
+    f.integer(n).required().at_least(1, "a box needs at least one node per axis")
+        .help("box size in nodes");
+  f.string("collision").def("bgk").choices({"bgk", "trt"}).help("collision operator (paper: bgk)");
+  f.real("tau").def(0.8).greater_than(0.5, "the viscosity (tau - 1/2)/3 would not be positive")
+      .help("relaxation time; nu = (tau - 1/2)/3");
+  f.real("trt_lambda").def(3.0 / 16.0).greater_than(0.0, "the odd relaxation time would be <= 1/2")
+      .help("TRT magic parameter (tau+ - 1/2)(tau- - 1/2); 3/16 puts walls exactly halfway");
+  f.string("precision").def("double").choices({"double", "float"})
+      .help("population storage; float stores f - w");
+  f.reals("body_force").def(std::vector<double>{0.0, 0.0, 0.0}).length(3)
+      .help("uniform body force per unit volume (Guo forcing)");
+  for (const char* n : kFaceKeys) {
+    f.string(n).def("periodic").choices({"periodic", "wall", "moving_wall"})
+        .help("boundary on this face of the box");
+    f.reals(std::string(n) + "_velocity").def(std::vector<double>{0.0, 0.0, 0.0}).length(3)
+        .help("velocity of a moving_wall face (tangential)");
+  }
+  f.string("initial").def("rest").choices({"rest", "uniform", "taylor_green", "poiseuille", "couette"})
+      .help("initial state: at rest, uniform initial_velocity, or an analytic solution");
+  f.reals("initial_velocity").def(std::vector<double>{0.0, 0.0, 0.0}).length(3)
+      .help("velocity of the uniform initial state");
+  f.real("tg_u0").def(0.01).greater_than(0.0).less_than(0.3, "the Mach number would be too high")
+      .help("Taylor-Green velocity amplitude");
+  f.string("analytic").def("none").choices({"none", "poiseuille", "couette", "taylor_green"})
+      .help("analytic solution to report relative_error against in summary.json");
+  f.integer("check_interval").def(100).at_least(1).help("steps between mass/momentum/Mach/NaN checks");
+  f.real("mach_limit").def(0.5).greater_than(0.0).help("largest |u|/c_s before the run stops as unstable");
+  f.real("mass_tolerance").def(1e-6).greater_than(0.0)
+      .help("largest relative change of total mass before the run stops as unstable");
+  f.integer("threads").def(0).at_least(0).help("OpenMP threads; 0 = OpenMP's default");
+  schema.foreign("solid").foreign("coupling").foreign("particles");
+  return schema;
+}
+
+void check_fluid_case(const coupling::Case& c) {
+  const auto& f = c.table("fluid");
+  for (int a = 0; a < 3; ++a) {
+    const std::string lo = kFaceKeys[2 * a], hi = kFaceKeys[2 * a + 1];
+    if ((f.string(lo) == "periodic") != (f.string(hi) == "periodic"))
+      f.fail(lo, "but " + c.table("fluid").section() + "." + hi + " = \"" + f.string(hi) +
+                     "\": a periodic axis must be periodic on both faces; make both periodic or "
+                     "neither");
+    for (const auto& side : {lo, hi}) {
+      const auto& u = f.reals(side + "_velocity");
+      // A zero velocity on a fixed face is harmless (and is what a resolved case file holds).
+      const bool moving = u[0] != 0.0 || u[1] != 0.0 || u[2] != 0.0;
+      if (moving && f.string(side) != "moving_wall")
+        f.fail(side + "_velocity", "is only used by a moving_wall face; set " + side +
+                                       " = \"moving_wall\" or remove the key");
+      if (u[std::size_t(a)] != 0.0)
+        f.fail(side + "_velocity", "has a component normal to its face; box walls may only move "
+                                   "tangentially (set component " + std::to_string(a) + " to 0)");
+      if (std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * std::sqrt(3.0) >= f.real("mach_limit"))
+        f.fail(side + "_velocity", "exceeds fluid.mach_limit; lower the wall speed");
+    }
+  }
+  const std::string an = f.string("analytic");
+  const std::string in = f.string("initial");
+  auto need_channel = [&](const std::string& key, const std::string& what) {
+    const bool walls_y = f.string("y_low") != "periodic" && f.string("y_high") != "periodic";
+    if (!walls_y || f.string("x_low") != "periodic" || f.string("z_low") != "periodic")
+      f.fail(key, "needs walls on y_low and y_high and periodic x and z faces (" + what + ")");
+  };
+  if (an == "poiseuille" || in == "poiseuille") {
+    const std::string key = an == "poiseuille" ? "analytic" : "initial";
+    need_channel(key, "the channel of plane Poiseuille flow");
+    const auto& g = f.reals("body_force");
+    if (g[0] == 0.0 || g[1] != 0.0 || g[2] != 0.0)
+      f.fail(key, "needs a body_force along x only, e.g. body_force = [1e-6, 0, 0]");
+    if (f.string("y_low") == "moving_wall" || f.string("y_high") == "moving_wall")
+      f.fail(key, "needs still walls; use analytic = \"couette\" for moving walls");
+  }
+  if (an == "couette" || in == "couette") {
+    const std::string key = an == "couette" ? "analytic" : "initial";
+    need_channel(key, "the channel of plane Couette flow");
+    for (const char* side : {"y_low_velocity", "y_high_velocity"}) {
+      const auto& u = f.reals(side);
+      if (u[2] != 0.0) f.fail(side, "must be along x for the Couette solution (set z to 0)");
+    }
+    const auto& g = f.reals("body_force");
+    if (g[0] != 0.0 || g[1] != 0.0 || g[2] != 0.0)
+      f.fail("body_force", "must be zero for the Couette solution");
+  }
+  if (an == "taylor_green" || in == "taylor_green") {
+    const std::string key = an == "taylor_green" ? "analytic" : "initial";
+    for (int a = 0; a < 2; ++a)
+      if (f.string(kFaceKeys[2 * a]) != "periodic")
+        f.fail(key, "needs periodic x and y faces (the vortex is periodic in the x-y plane)");
+    if (an == "taylor_green" && in != "taylor_green")
+      f.fail("analytic", "needs initial = \"taylor_green\" (the decay starts from the vortex)");
+    const auto& g = f.reals("body_force");
+    if (g[0] != 0.0 || g[1] != 0.0 || g[2] != 0.0)
+      f.fail("body_force", "must be zero for the Taylor-Green vortex");
+  }
+}
+
+FluidSetup read_fluid_case(const coupling::Case& c) {
+  const auto& f = c.table("fluid");
+  FluidSetup s;
+  s.params.grid = Grid(int(f.integer("nx")), int(f.integer("ny")), int(f.integer("nz")));
+  s.params.collision = f.string("collision") == "trt" ? CollisionKind::Trt : CollisionKind::Bgk;
+  s.params.tau = f.real("tau");
+  s.params.trt_lambda = f.real("trt_lambda");
+  const auto& g = f.reals("body_force");
+  s.params.body_force = {g[0], g[1], g[2]};
+  for (int k = 0; k < 6; ++k) {
+    Face& face = s.params.faces.face[std::size_t(k)];
+    face.kind = face_kind(f.string(kFaceKeys[k]));
+    const auto& u = f.reals(std::string(kFaceKeys[k]) + "_velocity");
+    if (face.kind == FaceKind::MovingWall) face.velocity = {u[0], u[1], u[2]};
+  }
+  s.precision = f.string("precision") == "float" ? Precision::Float : Precision::Double;
+  s.initial = f.string("initial");
+  const auto& u0 = f.reals("initial_velocity");
+  s.initial_velocity = {u0[0], u0[1], u0[2]};
+  s.tg_u0 = f.real("tg_u0");
+  s.analytic = f.string("analytic");
+  s.check_interval = f.integer("check_interval");
+  s.mach_limit = f.real("mach_limit");
+  s.mass_tolerance = f.real("mass_tolerance");
+  s.threads = int(f.integer("threads"));
+  return s;
+}
+
+InitialField FluidSetup::initial_field() const {
+  const Grid g = params.grid;
+  const double H = g.ny, nu_ = nu(), gx = params.body_force[0];
+  const double ul = params.faces.at(1, 0).velocity[0], uh = params.faces.at(1, 1).velocity[0];
+  const analytic::TaylorGreen tg{tg_u0, double(g.nx), double(g.ny), nu_};
+  const auto name = initial;
+  const auto u0 = initial_velocity;
+  return [=](int x, int y, int) {
+    NodeState n;
+    if (name == "uniform") n.u = u0;
+    else if (name == "poiseuille") n.u = {analytic::poiseuille(y + 0.5, H, gx, nu_), 0.0, 0.0};
+    else if (name == "couette") n.u = {analytic::couette(y + 0.5, H, ul, uh), 0.0, 0.0};
+    else if (name == "taylor_green") {
+      n.rho = tg.rho(x + 0.5, y + 0.5, 0.0);
+      n.u = {tg.ux(x + 0.5, y + 0.5, 0.0), tg.uy(x + 0.5, y + 0.5, 0.0), 0.0};
+    }
+    return n;
+  };
+}
+
+}  // namespace lbfea::fluid

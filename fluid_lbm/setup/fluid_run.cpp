@@ -1,0 +1,142 @@
+#include "fluid_lbm/setup/fluid_run.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "fluid_lbm/analytic/compare.hpp"
+#include "fluid_lbm/io/field_output.hpp"
+#include "fluid_lbm/setup/fluid_case.hpp"
+
+namespace lbfea::fluid {
+namespace {
+
+std::string node_name(const std::array<int, 3>& n) {
+  std::ostringstream s;
+  s << "node (" << n[0] << "," << n[1] << "," << n[2] << ")";
+  return s.str();
+}
+
+/// Throws NumericalInstability (after writing the fields) when a check fails.
+void check(const Diagnostics& d, double mass0, const FluidSetup& setup, FluidSolver& solver,
+           FieldOutput& out, coupling::Log& log) {
+  std::string which, where, detail;
+  if (!d.finite) {
+    which = "nan";
+    where = node_name(d.first_nonfinite_node);
+    detail = "a population is NaN or Inf (first such node in x-fastest order)";
+  } else if (d.max_mach > setup.mach_limit) {
+    which = "mach";
+    where = node_name(d.max_mach_node);
+    detail = "Mach number " + std::to_string(d.max_mach) + " exceeds fluid.mach_limit = " +
+             std::to_string(setup.mach_limit) + "; lower the velocities or raise tau";
+  } else if (std::abs(d.mass - mass0) > setup.mass_tolerance * mass0) {
+    which = "mass";
+    where = "whole box";
+    detail = "total mass changed by " + std::to_string((d.mass - mass0) / mass0) +
+             " (relative), beyond fluid.mass_tolerance";
+  } else {
+    return;
+  }
+  const auto file = out.write(solver, "unstable");
+  log.warn("check '" + which + "' failed at step " + std::to_string(solver.time()) + ", " + where +
+           ": " + detail + "; fields written to " + file.filename().string());
+  throw coupling::NumericalInstability(which, solver.time(), where, detail);
+}
+
+}  // namespace
+
+coupling::RunResult run_fluid(coupling::RunContext& ctx) {
+  const FluidSetup setup = read_fluid_case(ctx.c);
+  if (setup.threads > 0) omp_set_num_threads(setup.threads);
+  auto solver = FluidSolver::create(setup.params, setup.precision);
+  solver->initialize(setup.initial_field());
+  FieldOutput out(ctx.folder.dir());
+  const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
+  const long steps = ctx.steps, check_every = setup.check_interval;
+  const Grid& g = setup.params.grid;
+  ctx.folder.log().info("fluid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
+                        std::to_string(g.nz) + ", " + std::to_string(omp_get_max_threads()) +
+                        " threads, " + std::to_string(solver->bytes() >> 20) + " MiB of populations");
+
+  const Diagnostics d0 = solver->diagnose();
+  check(d0, d0.mass, setup, *solver, out, ctx.folder.log());
+  if (interval > 0) out.write(*solver);
+
+  // Taylor-Green: the viscosity is measured from the energy decay between t1 and the end, t1 a
+  // quarter of the run in, after the initial acoustic transient.
+  const bool tg = setup.analytic == "taylor_green";
+  const long t1 = steps / 4;
+  double e1 = tg ? analytic::kinetic_energy(*solver) : 0.0;
+  long t1_used = 0;
+
+  double step_seconds = 0.0;
+  Diagnostics d = d0;
+  std::string status = "ok";
+  while (solver->time() < steps) {
+    if (ctx.interrupted) {
+      status = "interrupted";
+      break;
+    }
+    const long t = solver->time();
+    long next = std::min(steps, (t / check_every + 1) * check_every);
+    if (interval > 0) next = std::min(next, (t / interval + 1) * interval);
+    if (tg && t < t1) next = std::min(next, t1);
+    const auto start = std::chrono::steady_clock::now();
+    solver->advance(next - t);
+    step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ctx.status.update(next);
+    if (next % check_every == 0 || next == steps) {
+      d = solver->diagnose();
+      check(d, d0.mass, setup, *solver, out, ctx.folder.log());
+    }
+    if (interval > 0 && next % interval == 0) out.write(*solver);
+    if (tg && next == t1 && t1 > 0) {
+      e1 = analytic::kinetic_energy(*solver);
+      t1_used = t1;
+    }
+  }
+  if (interval == 0 || solver->time() % interval != 0) out.write(*solver);
+
+  coupling::RunResult r;
+  r.steps = solver->time();
+  r.status = status;
+  auto& m = r.metrics;
+  const double updates = double(g.interior_nodes()) * double(r.steps);
+  m["mlups"] = step_seconds > 0 ? updates / step_seconds / 1e6 : 0.0;
+  m["threads"] = omp_get_max_threads();
+  m["precision"] = setup.precision == Precision::Float ? "float" : "double";
+  m["mass"] = d.mass;
+  m["mass_relative_change"] = (d.mass - d0.mass) / d0.mass;
+  m["momentum"] = d.momentum;
+  m["max_mach"] = d.max_mach;
+  m["nu"] = setup.nu();
+  if (status == "ok") {
+    if (setup.analytic == "poiseuille" || setup.analytic == "couette") {
+      const auto c = setup.analytic == "poiseuille" ? analytic::compare_poiseuille(*solver)
+                                                    : analytic::compare_couette(*solver);
+      m["analytic"] = setup.analytic;
+      m["reference"] = c.reference;
+      m["reference_meaning"] = "RMS of the analytic velocity u_x; relative_error = RMS(u_x - exact)/reference";
+      m["relative_error"] = c.relative_error;
+      m["max_transverse_velocity"] = c.max_transverse_velocity;
+    } else if (tg) {
+      const analytic::TaylorGreen sol{setup.tg_u0, double(g.nx), double(g.ny), setup.nu()};
+      const double e2 = analytic::kinetic_energy(*solver);
+      const double nu = sol.viscosity_from_energy(e1, double(t1_used), e2, double(r.steps));
+      m["analytic"] = "taylor_green";
+      m["reference"] = setup.nu();
+      m["reference_meaning"] = "nu = (tau - 1/2)/3; relative_error = |nu_measured - nu| / nu";
+      m["nu_measured"] = nu;
+      m["relative_error"] = std::abs(nu - setup.nu()) / setup.nu();
+      m["velocity_relative_error"] = analytic::taylor_green_field_error(*solver, sol);
+      m["decay_window"] = {t1_used, r.steps};
+    }
+  }
+  ctx.folder.log().info("done: " + m.dump());
+  return r;
+}
+
+}  // namespace lbfea::fluid

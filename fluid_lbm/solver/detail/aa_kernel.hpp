@@ -1,0 +1,92 @@
+// The two half-steps of the AA pattern over the interior of the box (private to the solver).
+// Rows along x are the vectorised inner loop; rows are shared between threads by a static schedule.
+#pragma once
+
+#include <cstdint>
+#include <utility>
+
+#include "fluid_lbm/collision/collision.hpp"
+#include "fluid_lbm/lattice/grid.hpp"
+
+namespace lbfea::fluid::detail {
+
+/// The relaxation operator at a node: uniform, or built from a per-node tau.
+template <class Op, bool NodeTau, class T>
+LBFEA_FLUID_INLINE Op op_at(const Op& uniform, const T* tau, std::int64_t node, T lambda) {
+  if constexpr (NodeTau) return Op::at(tau[node], lambda);
+  else return uniform;
+}
+
+/// Where direction I of node `node` is read from and written to in each half-step. Addresses are
+/// computed from scalars (no arrays of pointers), so the compiler sees 38 unit-stride streams.
+struct Streams {
+  std::int64_t st, sx, sxy;
+  template <int I>
+  LBFEA_FLUID_INLINE std::int64_t offset() const {
+    return d3q19::c[I][0] + sx * d3q19::c[I][1] + sxy * d3q19::c[I][2];
+  }
+  template <int I>
+  LBFEA_FLUID_INLINE std::int64_t even_read(std::int64_t node) const { return I * st + node; }
+  template <int I>
+  LBFEA_FLUID_INLINE std::int64_t even_write(std::int64_t node) const {
+    return d3q19::opposite(I) * st + node;
+  }
+  template <int I>
+  LBFEA_FLUID_INLINE std::int64_t odd_read(std::int64_t node) const {
+    return d3q19::opposite(I) * st + node - offset<I>();
+  }
+  template <int I>
+  LBFEA_FLUID_INLINE std::int64_t odd_write(std::int64_t node) const {
+    return I * st + node + offset<I>();
+  }
+};
+
+/// The 19 loads and stores of one node, unrolled at compile time so that the loop over x (not
+/// over directions) is the one the compiler vectorises.
+template <bool Odd, class T, std::size_t... I>
+LBFEA_FLUID_INLINE void load_all(T (&v)[d3q19::Q], const T* __restrict f, const Streams& s,
+                                 std::int64_t node, std::index_sequence<I...>) {
+  if constexpr (Odd) ((v[I] = f[s.odd_read<int(I)>(node)]), ...);
+  else ((v[I] = f[s.even_read<int(I)>(node)]), ...);
+}
+template <bool Odd, class T, std::size_t... I>
+LBFEA_FLUID_INLINE void store_all(const T (&v)[d3q19::Q], T* __restrict f, const Streams& s,
+                                  std::int64_t node, std::index_sequence<I...>) {
+  if constexpr (Odd) ((f[s.odd_write<int(I)>(node)] = v[I]), ...);
+  else ((f[s.even_write<int(I)>(node)] = v[I]), ...);
+}
+
+/// One half-step over all interior rows; call inside a parallel region.
+///   even (Odd = false): each node reads its own slots, collides, writes the opposite slots;
+///   odd  (Odd = true):  each node gathers from its neighbours' opposite slots, collides, and
+///                       scatters into its neighbours' slots.
+template <bool Odd, class T, bool Force, bool NodeTau, class Op>
+void half_step(T* __restrict f, std::int64_t st, const Grid g, const Op op, const BodyForce<T> F,
+               const T* tau, T lambda) {
+  // Everything is taken by value: a parameter read through a reference could alias the stores
+  // into f and would block vectorisation.
+  using namespace d3q19;
+  const Streams s{st, g.sx(), g.sxy()};
+  const int rows = g.ny * g.nz;
+  const std::int64_t nx = g.nx;
+#pragma omp for schedule(static)
+  for (int r = 0; r < rows; ++r) {
+    const std::int64_t row = g.index(0, r % g.ny, r / g.ny);
+#pragma GCC ivdep
+    for (std::int64_t x = 0; x < nx; ++x) {
+      T v[Q];
+      load_all<Odd>(v, f, s, row + x, std::make_index_sequence<Q>{});
+      collide<T, Force>(v, op_at<Op, NodeTau>(op, tau, row + x, lambda), F);
+      store_all<Odd>(v, f, s, row + x, std::make_index_sequence<Q>{});
+    }
+  }
+}
+
+/// A boundary link list; destinations are distinct and never a source of the same list.
+template <class T, class Link>
+void apply_links(T* __restrict f, const Link* links, std::int64_t n) {
+#pragma omp for schedule(static)
+  for (std::int64_t k = 0; k < n; ++k) f[links[k].dst] = f[links[k].src] + links[k].add;
+}
+
+}  // namespace lbfea::fluid::detail

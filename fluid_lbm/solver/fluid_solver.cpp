@@ -1,0 +1,217 @@
+#include "fluid_lbm/solver/fluid_solver.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "fluid_lbm/collision/collision.hpp"
+#include "fluid_lbm/solver/detail/aa_kernel.hpp"
+
+namespace lbfea::fluid {
+namespace {
+
+using namespace d3q19;
+
+/// Below this many nodes a step is too short to share: thread barriers would cost more than the
+/// work (results do not depend on the thread count either way).
+constexpr std::int64_t kParallelNodes = 16384;
+
+template <class T>
+class LatticeSolver final : public FluidSolver {
+ public:
+  explicit LatticeSolver(const FluidParams& p)
+      : p_(p), pop_(p.grid), links_(build_face_links<T>(p.grid, p.faces, pop_.stride())),
+        force_(BodyForce<T>::make(p.body_force)) {
+    T* f = pop_.data();
+    const std::int64_t n = std::int64_t(pop_.stride()) * Q;
+#pragma omp parallel for schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) f[k] = T(0);  // first touch by the thread that works there
+  }
+
+  void initialize(const InitialField& fn) override {
+    const Grid& g = p_.grid;
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const NodeState s = fn(x, y, z);
+          T v[Q];
+          // The stored velocity is the one before half the force is added (see collision.hpp).
+          equilibrium(v, s.rho, s.u[0] - 0.5 * p_.body_force[0] / s.rho,
+                      s.u[1] - 0.5 * p_.body_force[1] / s.rho,
+                      s.u[2] - 0.5 * p_.body_force[2] / s.rho);
+          const std::int64_t node = g.index(x, y, z);
+          for (int i = 0; i < Q; ++i) pop_[i][node] = v[i];
+        }
+    t_ = 0;
+  }
+
+  void set_relaxation_field(const std::vector<double>& tau) override {
+    const Grid& g = p_.grid;
+    if (std::int64_t(tau.size()) != g.interior_nodes())
+      throw std::invalid_argument("relaxation field: one tau per node expected");
+    tau_.assign(std::size_t(g.storage_nodes()), T(p_.tau));
+    std::size_t k = 0;
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x, ++k) {
+          if (!(tau[k] > 0.5)) throw std::invalid_argument("relaxation field: tau must be > 1/2");
+          tau_[std::size_t(g.index(x, y, z))] = T(tau[k]);
+        }
+  }
+
+  void advance(long n) override {
+    const bool force = p_.body_force != std::array<double, 3>{0.0, 0.0, 0.0};
+    const bool node_tau = !tau_.empty();
+    if (p_.collision == CollisionKind::Bgk) dispatch<Bgk<T>>(n, force, node_tau);
+    else dispatch<Trt<T>>(n, force, node_tau);
+  }
+
+  long time() const override { return t_; }
+
+  void macroscopic(std::vector<double>& rho, std::vector<double>& u) const override {
+    const Grid& g = p_.grid;
+    rho.resize(std::size_t(g.interior_nodes()));
+    u.resize(3 * rho.size());
+#pragma omp parallel for schedule(static) if (g.interior_nodes() >= kParallelNodes)
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          double v[Q];
+          gather(v, g.index(x, y, z));
+          const std::size_t k = std::size_t(x) + std::size_t(g.nx) * (y + std::size_t(g.ny) * z);
+          double m[4];
+          node_moments(v, m);
+          rho[k] = m[0];
+          for (int a = 0; a < 3; ++a) u[3 * k + a] = m[1 + a];
+        }
+  }
+
+  Diagnostics diagnose() const override {
+    const Grid& g = p_.grid;
+    std::vector<Diagnostics> plane(std::size_t(g.nz));
+    std::vector<double> dmass(std::size_t(g.nz), 0.0);
+#pragma omp parallel for schedule(static) if (g.interior_nodes() >= kParallelNodes)
+    for (int z = 0; z < g.nz; ++z) {
+      Diagnostics& d = plane[std::size_t(z)];
+      double dm = 0.0;
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          double v[Q];
+          gather(v, g.index(x, y, z));
+          bool finite = true;
+          for (int i = 0; i < Q; ++i) finite = finite && std::isfinite(v[i]);
+          if (!finite) {
+            if (d.finite) d.first_nonfinite_node = {x, y, z};
+            d.finite = false;
+            continue;
+          }
+          double m[4];
+          node_moments(v, m);
+          dm += m[0] - 1.0;
+          for (int a = 0; a < 3; ++a) d.momentum[a] += m[0] * m[1 + a];
+          const double mach = std::sqrt((m[1] * m[1] + m[2] * m[2] + m[3] * m[3]) / cs2);
+          if (mach > d.max_mach) {
+            d.max_mach = mach;
+            d.max_mach_node = {x, y, z};
+          }
+        }
+      dmass[std::size_t(z)] = dm;
+    }
+    Diagnostics all;
+    double dm = 0.0;
+    for (int z = 0; z < g.nz; ++z) {
+      const Diagnostics& d = plane[std::size_t(z)];
+      dm += dmass[std::size_t(z)];
+      for (int a = 0; a < 3; ++a) all.momentum[a] += d.momentum[a];
+      if (d.max_mach > all.max_mach) {
+        all.max_mach = d.max_mach;
+        all.max_mach_node = d.max_mach_node;
+      }
+      if (!d.finite && all.finite) {
+        all.finite = false;
+        all.first_nonfinite_node = d.first_nonfinite_node;
+      }
+    }
+    all.mass = double(g.interior_nodes()) + dm;
+    return all;
+  }
+
+  const FluidParams& params() const override { return p_; }
+  Precision precision() const override {
+    return sizeof(T) == sizeof(double) ? Precision::Double : Precision::Float;
+  }
+  std::size_t bytes() const override { return pop_.bytes(); }
+
+ private:
+  /// The populations f_i - w_i arriving at a node at the current time, whichever half is next.
+  void gather(double (&v)[Q], std::int64_t node) const {
+    if ((t_ & 1) == 0)
+      for (int i = 0; i < Q; ++i) v[i] = double(pop_[i][node]);
+    else
+      for (int i = 0; i < Q; ++i) v[i] = double(pop_[opposite(i)][node - p_.grid.offset(i)]);
+  }
+
+  /// rho and force-corrected u of one node's deviations, in double.
+  void node_moments(const double (&v)[Q], double (&m)[4]) const {
+    double drho = 0.0, j[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < Q; ++i) {
+      drho += v[i];
+      for (int a = 0; a < 3; ++a) j[a] += c[i][a] * v[i];
+    }
+    const double rho = 1.0 + drho;
+    m[0] = rho;
+    for (int a = 0; a < 3; ++a) m[1 + a] = (j[a] + 0.5 * p_.body_force[a]) / rho;
+  }
+
+  template <class Op>
+  void dispatch(long n, bool force, bool node_tau) {
+    if (force) {
+      if (node_tau) steps<Op, true, true>(n);
+      else steps<Op, true, false>(n);
+    } else {
+      if (node_tau) steps<Op, false, true>(n);
+      else steps<Op, false, false>(n);
+    }
+  }
+
+  template <class Op, bool Force, bool NodeTau>
+  void steps(long n) {
+    const Op op = Op::at(T(p_.tau), T(p_.trt_lambda));
+    const T lambda = T(p_.trt_lambda);
+    const Grid g = p_.grid;
+    T* f = pop_.data();
+    const std::int64_t st = pop_.stride();
+    const T* tau = tau_.empty() ? nullptr : tau_.data();
+    const auto& even_links = links_.after_even;
+    const auto& odd_links = links_.after_odd;
+    const long t0 = t_;
+    const bool parallel = g.interior_nodes() >= kParallelNodes;
+#pragma omp parallel if (parallel)
+    for (long s = 0; s < n; ++s) {
+      if (((t0 + s) & 1) == 0) {
+        detail::half_step<false, T, Force, NodeTau>(f, st, g, op, force_, tau, lambda);
+        detail::apply_links(f, even_links.data(), std::int64_t(even_links.size()));
+      } else {
+        detail::half_step<true, T, Force, NodeTau>(f, st, g, op, force_, tau, lambda);
+        detail::apply_links(f, odd_links.data(), std::int64_t(odd_links.size()));
+      }
+    }
+    t_ += n;
+  }
+
+  FluidParams p_;
+  Populations<T> pop_;
+  BoundaryLinks<T> links_;
+  BodyForce<T> force_;
+  std::vector<T> tau_;
+  long t_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<FluidSolver> FluidSolver::create(const FluidParams& p, Precision precision) {
+  if (!(p.tau > 0.5)) throw std::invalid_argument("tau must be > 1/2");
+  if (precision == Precision::Float) return std::make_unique<LatticeSolver<float>>(p);
+  return std::make_unique<LatticeSolver<double>>(p);
+}
+
+}  // namespace lbfea::fluid

@@ -1,0 +1,11 @@
+# Tests of lbfea::fluid and bin/lbfea-fluid.
+lbfea_add_test(fluid_unit_tests
+  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp
+  LIBS lbfea::fluid LABELS unit TIMEOUT 120)
+lbfea_add_test(fluid_validation_tests
+  SOURCES test_validation.cpp
+  LIBS lbfea::fluid LABELS validation TIMEOUT 300)
+lbfea_add_test(fluid_integration_tests
+  SOURCES test_integration.cpp
+  LIBS lbfea::fluid LABELS integration TIMEOUT 300)
+add_dependencies(fluid_integration_tests lbfea-fluid)

@@ -1,0 +1,94 @@
+// bin/lbfea-fluid started as a user would, on the shipped cases and on bad input.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path kBin = fs::path(LBFEA_BINARY_DIR) / "bin" / "lbfea-fluid";
+const fs::path kCases = fs::path(LBFEA_SOURCE_DIR) / "cases";
+
+fs::path fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("lbfea_fluid_it_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  return d;
+}
+int run(const std::string& args) {
+  const std::string cmd = kBin.string() + " " + args + " --quiet > /dev/null 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+nlohmann::json summary(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  return nlohmann::json::parse(in);
+}
+}  // namespace
+
+// Guards the Poiseuille case end to end: status ok, and relative_error within the case's stated
+// bound 1e-9.
+TEST(FluidExecutable, PoiseuilleCaseReportsRoundOffError) {
+  const auto out = fresh_dir("poiseuille");
+  ASSERT_EQ(run((kCases / "poiseuille.toml").string() + " --out " + out.string()), 0);
+  const auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["metrics"]["relative_error"].get<double>(), 1e-9);
+  EXPECT_GT(s["metrics"]["mlups"].get<double>(), 0.0);
+}
+
+// Guards the Couette case end to end (bound stated in the case: 1e-9).
+TEST(FluidExecutable, CouetteCaseReportsRoundOffError) {
+  const auto out = fresh_dir("couette");
+  ASSERT_EQ(run((kCases / "couette.toml").string() + " --out " + out.string()), 0);
+  EXPECT_LT(summary(out)["metrics"]["relative_error"].get<double>(), 1e-9);
+}
+
+// Guards the Taylor-Green case end to end, and its output: one HDF5 file per output step plus
+// the XDMF series (bound stated in the case: 0.5 %).
+TEST(FluidExecutable, TaylorGreenCaseWritesSeriesAndViscosity) {
+  const auto out = fresh_dir("taylor_green");
+  ASSERT_EQ(run((kCases / "taylor_green.toml").string() + " --out " + out.string()), 0);
+  const auto s = summary(out);
+  EXPECT_LT(s["metrics"]["relative_error"].get<double>(), 0.005);
+  for (const char* f : {"fields_00000000.h5", "fields_00000500.h5", "fields_00001000.h5", "fields.xmf"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  std::ifstream xmf(out / "fields.xmf");
+  std::stringstream text;
+  text << xmf.rdbuf();
+  EXPECT_NE(text.str().find("fields_00000750.h5:"), std::string::npos);
+  EXPECT_NE(text.str().find("Name=\"velocity\""), std::string::npos);
+}
+
+// Guards the blow-up path: a vortex at tau -> 1/2 and high speed trips the Mach check; exit 3,
+// summary "unstable" naming the check, and the last fields written.
+TEST(FluidExecutable, BlowUpStopsWithExitThreeAndFields) {
+  const auto out = fresh_dir("blowup");
+  const int rc = run((kCases / "taylor_green.toml").string() + " --out " + out.string() +
+                     " --set fluid.nx=16 --set fluid.ny=16 --set fluid.tau=0.5000001"
+                     " --set fluid.tg_u0=0.28 --set fluid.check_interval=10 --steps 5000");
+  EXPECT_EQ(rc, 3);
+  const auto s = summary(out);
+  EXPECT_EQ(s["status"], "unstable");
+  EXPECT_NE(s["message"].get<std::string>().find("node ("), std::string::npos);
+  bool found = false;
+  for (const auto& e : fs::directory_iterator(out))
+    found = found || e.path().filename().string().find("_unstable.h5") != std::string::npos;
+  EXPECT_TRUE(found);
+}
+
+// Guards bad input: exit 2 and nothing run.
+TEST(FluidExecutable, BadInputExitsWithTwo) {
+  const auto out = fresh_dir("bad");
+  EXPECT_EQ(run((kCases / "couette.toml").string() + " --out " + out.string() +
+                " --set fluid.tau=0.4"), 2);
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
