@@ -15,3 +15,5 @@ add_executable(lbfea orchestrator/main.cpp)
 file(GLOB LBFEA_ORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/orchestrator/detail/*.cpp)
 target_sources(lbfea PRIVATE ${LBFEA_ORCH_SOURCES})
 target_link_libraries(lbfea PRIVATE lbfea::coupling CLI11::CLI11 toml11::toml11)
+
+add_subdirectory(bench)

@@ -1,7 +1,8 @@
 // lbfea: the orchestrator. `lbfea run CASE [options]` looks at which components the case needs and
 // starts them: a case with only [fluid] runs lbfea-fluid, one with only [solid] runs lbfea-solid
 // (a scene pays only for what it models). Options are passed through unchanged; the solver writes
-// the run folder and summary.json and its exit status is ours.
+// the run folder and summary.json and its exit status is ours. A case with both starts the two
+// solvers as a lock-step co-simulation over shared memory (detail/coupled_run.hpp).
 #include <unistd.h>
 
 #include <cerrno>
@@ -13,6 +14,7 @@
 
 #include <toml.hpp>
 
+#include "coupling_protocol/orchestrator/detail/coupled_run.hpp"
 #include "coupling_protocol/run/run.hpp"
 
 namespace fs = std::filesystem;
@@ -23,7 +25,8 @@ namespace {
 int usage(std::ostream& os, int code) {
   os << "usage: lbfea run CASE.toml [--set section.key=value]... [--out DIR] [--steps N] [--quiet]\n"
         "       lbfea check CASE.toml [--set ...]   validate a case without running it\n"
-        "A case with only [fluid] runs the fluid solver, only [solid] the solid solver.\n";
+        "A case with only [fluid] runs the fluid solver, only [solid] the solid solver, both: a coupled run\n"
+        "  (lbfea run CASE [--record] [--restart RUN] [--fluid-exe PATH] [--solid-exe PATH]).\n";
   return code;
 }
 
@@ -51,7 +54,8 @@ int main(int argc, char** argv) {
   std::string case_path;
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--set" || a == "--out" || a == "--steps" || a == "--replay" || a == "--restart" || a == "--channel") {
+    if (a == "--set" || a == "--out" || a == "--steps" || a == "--replay" || a == "--restart" || a == "--channel" ||
+        a == "--fluid-exe" || a == "--solid-exe") {
       ++i;
       continue;
     }
@@ -79,10 +83,7 @@ int main(int argc, char** argv) {
   if (fluid && !solid) program = "lbfea-fluid";
   else if (solid && !fluid) program = "lbfea-solid";
   else if (fluid && solid) {
-    std::cerr << "lbfea: " << case_path
-              << " has both [fluid] and [solid]: coupled runs need the co-simulation orchestrator, which this "
-                 "build does not have yet\n";
-    return kExitError;
+    return orchestrator::run_coupled(argc, argv);
   } else {
     std::cerr << "lbfea: " << case_path << " has neither a [fluid] nor a [solid] section; nothing to run\n";
     return kExitInput;

@@ -1,0 +1,413 @@
+#include "coupled_run.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "coupling_protocol/channel/segment.hpp"
+#include "coupling_protocol/protocol/coupling_section.hpp"
+#include "coupling_protocol/run/run.hpp"
+
+namespace fs = std::filesystem;
+
+namespace lbfea::coupling::orchestrator {
+
+namespace {
+
+using protocol::Role;
+
+volatile std::sig_atomic_t g_signals = 0;
+void on_orchestrator_signal(int) { g_signals = g_signals + 1; }
+
+fs::path self_dir() {
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path(".") : self.parent_path();
+}
+
+fs::path solver_path(const std::string& option, const char* env, const char* name) {
+  if (!option.empty()) return option;
+  if (const char* e = std::getenv(env); e != nullptr && *e != '\0') return e;
+  return self_dir() / name;
+}
+
+struct Child {
+  Role role;
+  std::string program;
+  pid_t pid = -1;
+  int err_fd = -1;
+  std::string partial;
+  std::deque<std::string> tail;
+  bool running = false;
+  int status = 0;
+  std::chrono::steady_clock::time_point exited_at;
+  bool peer_alive_at_exit = false;
+  bool killed_by_us = false;
+};
+
+pid_t spawn(const fs::path& exe, const std::vector<std::string>& args, int* err_fd) {
+  int fds[2] = {-1, -1};
+  if (err_fd != nullptr && ::pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe: " + std::string(std::strerror(errno)));
+  pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("fork: " + std::string(std::strerror(errno)));
+  if (pid == 0) {
+    ::setpgid(0, 0);  // a Ctrl-C reaches the orchestrator only; it stops both solvers at one step
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    if (err_fd != nullptr) ::dup2(fds[1], 2);
+    ::setenv("OMP_WAIT_POLICY", "PASSIVE", 1);  // a solver waiting for its peer must not spin its threads
+    std::vector<std::string> all{exe.string()};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> cargs;
+    for (auto& a : all) cargs.push_back(a.data());
+    cargs.push_back(nullptr);
+    ::execv(exe.c_str(), cargs.data());
+    std::fprintf(stderr, "lbfea: cannot start %s: %s (build it, or give --fluid-exe/--solid-exe)\n", exe.c_str(),
+                 std::strerror(errno));
+    ::_exit(kExitError);
+  }
+  if (err_fd != nullptr) {
+    ::close(fds[1]);
+    ::fcntl(fds[0], F_SETFL, ::fcntl(fds[0], F_GETFL) | O_NONBLOCK);  // a stopped child must not block us
+    *err_fd = fds[0];
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int st = 0;
+  while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {}
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+std::string describe(int st) {
+  if (WIFSIGNALED(st)) return std::string("killed by signal ") + std::to_string(WTERMSIG(st)) + " (" + strsignal(WTERMSIG(st)) + ")";
+  return "exit status " + std::to_string(WEXITSTATUS(st));
+}
+
+void pump(Child& c, bool final) {
+  if (c.err_fd < 0) return;
+  char buf[4096];
+  for (;;) {
+    ssize_t n = ::read(c.err_fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0 || final) { ::close(c.err_fd); c.err_fd = -1; }
+      break;
+    }
+    c.partial.append(buf, static_cast<std::size_t>(n));
+    std::size_t nl;
+    while ((nl = c.partial.find('\n')) != std::string::npos) {
+      std::string line = c.partial.substr(0, nl);
+      c.partial.erase(0, nl + 1);
+      std::cerr << line << '\n';
+      c.tail.push_back(line);
+      if (c.tail.size() > 20) c.tail.pop_front();
+    }
+    if (!final) break;
+  }
+  if (final && !c.partial.empty()) {
+    std::cerr << c.partial << '\n';
+    c.tail.push_back(c.partial);
+    c.partial.clear();
+  }
+}
+
+std::optional<nlohmann::json> read_json(const fs::path& p) {
+  std::ifstream in(p);
+  if (!in) return std::nullopt;
+  try { return nlohmann::json::parse(in); } catch (const std::exception&) { return std::nullopt; }
+}
+
+/// Top-level resolved case: ours ([coupling], [run], ...) followed by the solvers' own sections.
+void combine_resolved(const fs::path& dir) {
+  std::ifstream top(dir / "case.resolved.toml");
+  std::stringstream text;
+  text << top.rdbuf();
+  for (const char* role : {"fluid", "solid"}) {
+    std::ifstream in(dir / role / "case.resolved.toml");
+    std::string line;
+    bool keep = false;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '[') {
+        std::string name = line.substr(line.find_first_not_of("[") , std::string::npos);
+        keep = name.rfind(role, 0) == 0;
+        if (keep) text << '\n';
+      }
+      if (keep) text << line << '\n';
+    }
+  }
+  write_file_atomically(dir / "case.resolved.toml", text.str());
+}
+
+/// The checkpoint file both solvers hold for the same step (the latest such), for --restart RUN.
+std::pair<fs::path, fs::path> restart_files(const fs::path& run) {
+  auto f = read_json(run / "fluid" / "checkpoint.json"), s = read_json(run / "solid" / "checkpoint.json");
+  if (!f || !s)
+    throw InputError("--restart " + run.string() + ": no checkpoint.json in " + (run / (f ? "solid" : "fluid")).string() +
+                     "; give the folder of an earlier coupled run (it checkpoints at its end and when interrupted)");
+  auto files = [](const nlohmann::json& j) {
+    std::vector<std::string> v{j.value("file", "")};
+    if (!j.value("previous", "").empty()) v.push_back(j.value("previous", ""));
+    return v;
+  };
+  for (const auto& a : files(*f))
+    for (const auto& b : files(*s))
+      if (!a.empty() && a == b && fs::exists(run / "fluid" / a) && fs::exists(run / "solid" / b))
+        return {run / "fluid" / a, run / "solid" / b};
+  throw InputError("--restart " + run.string() + ": the fluid and the solid hold no checkpoint of the same step");
+}
+
+}  // namespace
+
+int run_coupled(int argc, char** argv) {
+  const std::string verb = argv[1];
+  CLI::App app{"lbfea: run a coupled fluid-solid case", "lbfea " + verb};
+  std::string case_path, out, restart, fluid_exe, solid_exe;
+  std::vector<std::string> overrides;
+  long steps = -1;
+  bool quiet = false, record = false;
+  app.add_option("case", case_path, "case file (.toml)");
+  app.add_option("--case", case_path, "case file (.toml)");
+  app.add_option("--set", overrides, "override a key: section.key=value (repeatable)");
+  app.add_option("--out", out, "run folder (default runs/<case>-<timestamp>/)");
+  app.add_option("--steps", steps, "number of steps (overrides run.steps)")->check(CLI::NonNegativeNumber);
+  app.add_flag("--quiet", quiet, "no periodic status line");
+  app.add_flag("--record", record, "record every exchanged message to RUN/coupling.h5");
+  app.add_option("--restart", restart, "continue from the checkpoints of an earlier coupled run folder");
+  app.add_option("--fluid-exe", fluid_exe, "fluid solver executable (default: $LBFEA_FLUID_EXE or lbfea-fluid beside lbfea)");
+  app.add_option("--solid-exe", solid_exe, "solid solver executable (default: $LBFEA_SOLID_EXE or lbfea-solid beside lbfea)");
+  try {
+    app.parse(argc - 1, argv + 1);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitInput;
+  }
+  const fs::path fluid_bin = solver_path(fluid_exe, "LBFEA_FLUID_EXE", "lbfea-fluid");
+  const fs::path solid_bin = solver_path(solid_exe, "LBFEA_SOLID_EXE", "lbfea-solid");
+
+  std::vector<std::string> common{"--case", case_path};
+  for (const auto& o : overrides) common.insert(common.end(), {"--set", o});
+  if (steps >= 0) {
+    common.insert(common.end(), {"--steps", std::to_string(steps)});
+    overrides.push_back("run.steps=" + std::to_string(steps));
+  }
+
+  // Validate everything before anything runs: ours here, the solvers' sections by the solvers.
+  Schema schema = Schema::with_common_sections();
+  protocol::add_coupling_section(schema);
+  schema.foreign("fluid").foreign("solid");
+  std::optional<Case> c;
+  try {
+    c = Case::load(case_path, schema, overrides);
+    protocol::check_coupling(*c);
+  } catch (const InputError& e) {
+    std::cerr << e.what() << '\n';
+    return kExitInput;
+  }
+  for (const auto& exe : {fluid_bin, solid_bin}) {
+    auto args = common;
+    args.push_back("--check");
+    int code = wait_exit(spawn(exe, args, nullptr));
+    if (code != kExitOk) return code == kExitInput ? kExitInput : kExitError;
+  }
+  if (verb == "check") return kExitOk;
+
+  std::pair<fs::path, fs::path> restart_from;
+  if (!restart.empty()) {
+    try {
+      restart_from = restart_files(restart);
+    } catch (const InputError& e) {
+      std::cerr << e.what() << '\n';
+      return kExitInput;
+    }
+  }
+  std::optional<RunFolder> folder;
+  try {
+    folder.emplace(*c, out.empty() ? std::optional<fs::path>() : std::optional<fs::path>(out), "lbfea");
+  } catch (const std::exception& e) {
+    std::cerr << "lbfea: " << e.what() << '\n';
+    return kExitInput;
+  }
+  const fs::path dir = folder->dir();
+  Log& log = folder->log();
+  for (const auto& name : channel::remove_stale_segments())
+    log.info("removed stale shared-memory segment /dev/shm/" + name + " of a run that is gone");
+
+  const protocol::CouplingConfig cfg = protocol::read_coupling(*c);
+  const protocol::Scene scene = protocol::synthetic_scene(cfg);
+  std::size_t fluid_bytes = std::max(protocol::hello_bytes(protocol::Scene{}), protocol::traction_bytes(scene));
+  std::size_t solid_bytes = std::max(protocol::hello_bytes(scene), protocol::surface_bytes(scene));
+  if (cfg.slot_mib > 0) fluid_bytes = solid_bytes = static_cast<std::size_t>(cfg.slot_mib * 1048576.0);
+  std::optional<channel::Segment> seg;
+  try {
+    seg.emplace(channel::Segment::create(channel::unique_segment_name(), fluid_bytes, solid_bytes,
+                                         protocol::scene_hash(cfg)));
+  } catch (const std::exception& e) {
+    std::cerr << "lbfea: " << e.what() << '\n';
+    return kExitError;
+  }
+  log.info("channel /dev/shm/" + seg->name() + " (" + std::to_string((fluid_bytes + solid_bytes) >> 10) + " KiB)");
+
+  std::signal(SIGINT, on_orchestrator_signal);
+  std::signal(SIGTERM, on_orchestrator_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Child> kids(2);
+  kids[0].role = Role::Fluid; kids[0].program = "lbfea-fluid";
+  kids[1].role = Role::Solid; kids[1].program = "lbfea-solid";
+  std::string start_error;
+  for (auto& k : kids) {
+    const bool fluid = k.role == Role::Fluid;
+    auto args = common;
+    args.insert(args.end(), {"--channel", seg->name(), "--out", (dir / (fluid ? "fluid" : "solid")).string()});
+    if (quiet || !fluid) args.push_back("--quiet");
+    if (record && !fluid) args.push_back("--record");
+    if (!restart.empty()) args.insert(args.end(), {"--restart", (fluid ? restart_from.first : restart_from.second).string()});
+    try {
+      k.pid = spawn(fluid ? fluid_bin : solid_bin, args, &k.err_fd);
+      k.running = true;
+      seg->set_pid(k.role, static_cast<int>(k.pid));
+    } catch (const std::exception& e) {
+      start_error = e.what();
+    }
+  }
+
+  // Supervise: relay stderr, reap, and on the first failure abort the channel and end the survivor.
+  int requests = 0;
+  std::optional<std::chrono::steady_clock::time_point> kill_at;
+  Child* first_failed = nullptr;
+  if (!start_error.empty()) {
+    seg->raise_abort("the orchestrator could not start both solvers: " + start_error);
+    kill_at = std::chrono::steady_clock::now();
+  }
+  while (kids[0].running || kids[1].running) {
+    pollfd fds[2];
+    int n = 0;
+    for (auto& k : kids)
+      if (k.err_fd >= 0) fds[n++] = pollfd{k.err_fd, POLLIN, 0};
+    ::poll(fds, static_cast<nfds_t>(n), 20);
+    for (auto& k : kids) pump(k, false);
+    if (g_signals > requests) {
+      requests = g_signals;
+      if (requests == 1) {
+        log.info("interrupted: asking both solvers to checkpoint at the same step and stop (again to abort)");
+        seg->add_request(protocol::kStop | protocol::kCheckpoint);
+        seg->wake_all();
+      } else {
+        seg->raise_abort("interrupted twice: aborting without a checkpoint");
+        kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+      }
+    }
+    for (auto& k : kids) {
+      if (!k.running) continue;
+      int st = 0;
+      if (::waitpid(k.pid, &st, WNOHANG) != k.pid) continue;
+      k.running = false;
+      k.status = st;
+      k.exited_at = std::chrono::steady_clock::now();
+      Child& other = kids[&k == &kids[0] ? 1 : 0];
+      k.peer_alive_at_exit = other.running;
+      const bool ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
+      if (!ok && first_failed == nullptr) {
+        first_failed = &k;
+        seg->raise_abort("the " + std::string(protocol::to_string(k.role)) + " solver ended (" + describe(st) + ")");
+        kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+      }
+    }
+    if (kill_at && std::chrono::steady_clock::now() >= *kill_at)
+      for (auto& k : kids)
+        if (k.running && !k.killed_by_us) {
+          log.info(k.program + " (pid " + std::to_string(k.pid) + ") did not stop after the abort; killing it");
+          ::kill(k.pid, SIGKILL);
+          k.killed_by_us = true;
+        }
+  }
+  for (auto& k : kids) pump(k, true);
+  seg->remove();
+  seg.reset();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // Outcome.
+  nlohmann::json summary;
+  summary["case"] = c->name();
+  summary["wall_seconds"] = wall;
+  summary["metrics"] = nlohmann::json::object();
+  long done_steps = -1;
+  std::string status = "ok";
+  for (auto& k : kids) {
+    auto j = read_json(dir / protocol::to_string(k.role) / "summary.json");
+    if (!j) continue;
+    summary["metrics"][protocol::to_string(k.role)] = (*j)["metrics"];
+    long s = j->value("steps", 0L);
+    done_steps = done_steps < 0 ? s : std::min(done_steps, s);
+    if (j->value("status", "") == "interrupted") status = "interrupted";
+  }
+  summary["steps"] = std::max(done_steps, 0L);
+  int code = kExitOk;
+  if (!start_error.empty() || first_failed != nullptr) {
+    // Who failed: a solver that died or exited with its own error; if the first to go reported a
+    // peer failure while its peer still ran, the peer is the one that hung.
+    Child* culprit = first_failed;
+    std::string why;
+    if (culprit == nullptr) {
+      why = start_error;
+    } else {
+      Child& other = kids[culprit == &kids[0] ? 1 : 0];
+      const bool peer_report = WIFEXITED(culprit->status) && WEXITSTATUS(culprit->status) == kExitPeer;
+      if (peer_report && culprit->peer_alive_at_exit) {
+        why = other.program + " stopped answering (hung or stopped) and was ended; " + culprit->program +
+              " reported it (" + describe(culprit->status) + ")";
+        culprit = &other;
+      } else {
+        why = culprit->program + " failed (" + describe(culprit->status) + ")";
+      }
+      code = WIFEXITED(first_failed->status) && WEXITSTATUS(first_failed->status) != kExitPeer
+                 ? WEXITSTATUS(first_failed->status)
+                 : kExitPeer;
+      if (culprit != first_failed) code = kExitPeer;
+    }
+    if (code == kExitOk) code = kExitPeer;
+    status = code == kExitInput ? "input_error" : code == kExitUnstable ? "unstable" : code == kExitPeer ? "peer_failure" : "error";
+    std::cerr << "lbfea: " << why << '\n';
+    if (culprit != nullptr) {
+      summary["failed"] = culprit->program;
+      std::cerr << "lbfea: last lines of " << culprit->program << "'s stderr:\n";
+      for (const auto& l : culprit->tail) std::cerr << "  | " << l << '\n';
+      if (culprit->tail.empty()) std::cerr << "  | (nothing)\n";
+    }
+    summary["message"] = why;
+    log.info("error: " + why);
+  }
+  summary["status"] = status;
+  if (record && fs::exists(dir / "solid" / "coupling.h5")) {
+    std::error_code ec;
+    fs::rename(dir / "solid" / "coupling.h5", dir / "coupling.h5", ec);
+  }
+  try {
+    combine_resolved(dir);
+    write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  } catch (const std::exception& e) {
+    std::cerr << "lbfea: could not write " << (dir / "summary.json") << ": " << e.what() << '\n';
+  }
+  log.info("status " + status + "; results in " + dir.string());
+  return code;
+}
+
+}  // namespace lbfea::coupling::orchestrator
