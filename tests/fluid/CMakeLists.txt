@@ -1,6 +1,6 @@
 # Tests of lbfea::fluid and bin/lbfea-fluid.
 lbfea_add_test(fluid_unit_tests
-  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp
+  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp
   LIBS lbfea::fluid LABELS unit TIMEOUT 120)
 lbfea_add_test(fluid_validation_tests
   SOURCES test_validation.cpp

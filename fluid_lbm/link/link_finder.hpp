@@ -1,0 +1,67 @@
+// Lattice links cut by a triangulated particle surface (paper section 2.3), and which lattice nodes
+// a closed surface encloses.
+//
+// A link joins node r and its neighbour r + e_i (one of the 18 non-rest D3Q19 directions). It is
+// cut when the segment [r, r + e_i] crosses a surface triangle; the cut is described by the
+// fraction q in (0, 1] along the link and the barycentric coordinates of the crossing point in
+// the triangle, so that boundary velocities (eq. 2.14) and link forces (eq. 2.13, distributed by
+// eq. 2.15 or linearly) can be interpolated to and from the triangle's nodes.
+//
+// The search is driven by the triangles, not by the lattice: each triangle tests only the links
+// whose start node lies in its bounding box grown by one spacing, so the cost grows with surface
+// area, not with the domain. Segment-triangle tests use Moller & Trumbore (1997) with inclusive
+// edges; a link that crosses two triangles (through a shared edge or vertex, or a fold) keeps its
+// nearest crossing. Periodic axes wrap node indices, so a surface may straddle a periodic face
+// (its coordinates must then be unwrapped: contiguous, possibly outside [0, n)).
+//
+// Inside/outside: `mark_enclosed` casts one ray per lattice line along +x and counts crossings
+// with the rasterisation "top-left" fill rule in the (y, z) projection, so a ray through a shared
+// edge or vertex is counted exactly once and parity is exact for a closed, consistently meshed
+// surface. (link_finder.cpp is compiled without FMA contraction, see fluid_lbm/CMakeLists.txt:
+// a fused multiply-add would break the exact antisymmetry the rule relies on.)
+//
+// Units: lattice units; nodes sit at integer coordinates (x, y, z), x fastest in the node index.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace lbfea::fluid {
+
+/// The lattice the links live on: sizes and which axes wrap.
+struct LatticeExtent {
+  int nx = 0, ny = 0, nz = 0;
+  std::array<bool, 3> periodic{true, true, true};
+  std::int64_t index(int x, int y, int z) const {
+    return x + static_cast<std::int64_t>(nx) * (y + static_cast<std::int64_t>(ny) * z);
+  }
+};
+
+/// A triangulated surface: node coordinates (x0 y0 z0 x1 ...) and triangles (three node ids each).
+struct SurfaceView {
+  std::span<const double> xyz;
+  std::span<const std::int32_t> triangles;
+  std::size_t triangle_count() const { return triangles.size() / 3; }
+};
+
+/// One cut link: from `node` along D3Q19 direction `dir` (1..18, d3q19::c's ordering), crossing `triangle` at
+/// node + q e_dir, at barycentric (1 - b1 - b2, b1, b2) of the triangle's nodes.
+struct LinkCut {
+  std::int64_t node = 0;
+  std::int32_t dir = 0;
+  std::int32_t triangle = 0;
+  double q = 0;
+  double b1 = 0, b2 = 0;
+};
+
+/// All cut links of one surface, each (node, dir) once, sorted by (node, dir).
+std::vector<LinkCut> find_cut_links(const LatticeExtent& lattice, const SurfaceView& surface);
+
+/// Sets flags[node] = value for every lattice node strictly enclosed by the closed surface
+/// (flags has one entry per node; others are left unchanged). Returns the number of nodes marked.
+std::int64_t mark_enclosed(const LatticeExtent& lattice, const SurfaceView& surface,
+                           std::vector<std::uint8_t>& flags, std::uint8_t value);
+
+}  // namespace lbfea::fluid
