@@ -23,6 +23,10 @@ option(LBFEA_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(LBFEA_BUILD_TESTS "Build the GoogleTest suite" ON)
 
 add_compile_options(-Wall -Wextra)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false positives inside Eigen's vectorised (AVX-512) kernels at -O3.
+  add_compile_options(-Wno-maybe-uninitialized -Wno-array-bounds)
+endif()
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3)
   if(LBFEA_NATIVE)

@@ -12,6 +12,10 @@ target_link_libraries(lbfea-fluid PRIVATE lbfea::fluid)
 add_executable(bench-lbm-bin bench/bench_lbm.cpp)
 target_link_libraries(bench-lbm-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)
 
+# The cost of moving particles (link finding, refill, bounce-back) beside the fluid step.
+add_executable(bench-particles-bin bench/bench_particles.cpp)
+target_link_libraries(bench-particles-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)
+
 # The enclosure test's fill rule relies on edge functions being exactly antisymmetric and exactly
 # zero at a triangle's vertices: no fused multiply-add contraction there.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/link/link_finder.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

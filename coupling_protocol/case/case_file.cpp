@@ -166,8 +166,9 @@ std::vector<std::string> split(const std::string& s, char sep) {
 }
 
 struct Override {
-  std::string text;      // as given: "fluid.tau=0.9"
+  std::string text;      // as given: "fluid.tau=0.9" or "solid.type[1].l_fea=3"
   std::string section;   // "fluid"
+  long index = -1;       // entry of a repeated section; -1 = every entry (or a plain section)
   std::string key;       // "tau"
   std::string raw;       // "0.9"
   bool used = false;
@@ -280,9 +281,10 @@ Schema Schema::with_common_sections() {
   auto& run = s.section("run", "how long the run lasts and how it reports");
   run.integer("steps").required().at_least(0).help("number of lattice (or solid) time steps to run");
   run.real("status_interval_s").def(3.0).greater_than(0).help("seconds between status lines");
-  auto& out = s.section("output", "what is written into the run folder").optional();
+  // Common sections with every key defaulted are always present (absent from a file = defaults).
+  auto& out = s.section("output", "what is written into the run folder");
   out.integer("interval").def(0).at_least(0).help("steps between field outputs; 0 = final state only");
-  auto& units = s.section("units", "scales for reporting in SI; solvers work in lattice units").optional();
+  auto& units = s.section("units", "scales for reporting in SI; solvers work in lattice units");
   units.real("dx_m").def(1.0).greater_than(0).help("metres per lattice spacing");
   units.real("dt_s").def(1.0).greater_than(0).help("seconds per lattice time step");
   units.real("rho_kg_m3").def(1.0).greater_than(0).help("kg/m^3 per lattice density unit");
@@ -408,6 +410,17 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
     o.section = text.substr(0, dot);
     o.key = text.substr(dot + 1, eq - dot - 1);
     o.raw = text.substr(eq + 1);
+    // "section[i]" picks one entry of a repeated section ([[section]]), counted from 0.
+    if (!o.section.empty() && o.section.back() == ']') {
+      auto open = o.section.rfind('[');
+      std::string digits = open == std::string::npos ? "" : o.section.substr(open + 1, o.section.size() - open - 2);
+      if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) {
+        problems.push_back({0, "--set " + text + ": expected section[index].key=value with index 0, 1, ..."});
+        continue;
+      }
+      o.index = std::stol(digits);
+      o.section = o.section.substr(0, open);
+    }
     ovs.push_back(o);
   }
 
@@ -455,8 +468,9 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
     return cur;
   };
 
+  // `entry` is the index within a repeated section, -1 for a plain one.
   auto validate_table = [&](const SectionSchema& spec, const toml::value* tv, std::size_t header_line,
-                            bool apply_overrides) {
+                            long entry) {
     CaseTable table;
     table.section_ = spec.name();
     // Unknown keys in the file's table (sub-sections of this one are allowed).
@@ -491,9 +505,12 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
         if (it != t.end()) given = &it->second;
       }
       const Override* ov = nullptr;
-      if (apply_overrides)
-        for (auto& o : ovs)
-          if (o.section == spec.name() && o.key == k.name()) { o.used = true; ov = &o; }
+      for (auto& o : ovs) {
+        if (o.section != spec.name() || o.key != k.name()) continue;
+        if (entry < 0 ? o.index >= 0 : (o.index >= 0 && o.index != entry)) continue;
+        o.used = true;
+        ov = &o;
+      }
       std::string why;
       std::size_t line = 0;
       std::optional<Value> value;
@@ -580,12 +597,13 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
         continue;
       }
       std::vector<CaseTable> entries;
+      long entry = 0;
       for (const auto& item : tv->as_array()) {
         if (!item.is_table()) {
           problems.push_back({line_of(item), here(line_of(item)) + ": each [[" + spec.name() + "]] must be a table"});
           continue;
         }
-        entries.push_back(validate_table(spec, &item, line_of(item), false));
+        entries.push_back(validate_table(spec, &item, line_of(item), entry++));
         emit(spec, entries.back(), true);
       }
       result.repeated_[spec.name()] = std::move(entries);
@@ -606,7 +624,7 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
         continue;
       }
     }
-    CaseTable t = validate_table(spec, tv, tv ? line_of(*tv) : 0, true);
+    CaseTable t = validate_table(spec, tv, tv ? line_of(*tv) : 0, -1);
     emit(spec, t, false);
     result.tables_[spec.name()] = std::move(t);
   }
@@ -619,7 +637,14 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
                                schema.foreign_sections().end())
       continue;  // validated by the executable that owns it
     std::string msg = "--set " + o.text + ": ";
-    if (spec == nullptr) {
+    if (spec != nullptr && spec->find(o.key) != nullptr) {
+      // The key exists: the index is what is wrong.
+      if (!spec->is_repeated())
+        msg += "[" + o.section + "] is a plain section; write --set " + o.section + "." + o.key + "=" + o.raw;
+      else
+        msg += "the case has " + std::to_string(result.tables(o.section).size()) + " [[" + o.section +
+               "]] entries; the index counts from 0";
+    } else if (spec == nullptr) {
       std::vector<std::string> names;
       for (const auto& s : schema.sections()) names.push_back(s.name());
       msg += "unknown section [" + o.section + "]";

@@ -40,7 +40,11 @@ Channel::Channel(Segment& segment, Role me, WaitPolicy policy, const std::atomic
     : segment_(&segment), me_(me), policy_(policy), interrupted_(interrupted) {
   segment_->set_pid(me_, static_cast<int>(::getpid()));
   writer_ = protocol::MessageWriter(segment_->slot(me_), segment_->slot_bytes(me_),
-                                    "raise the capacity in [coupling] (max_links) or check the scene sizes");
+                                    "raise coupling.slot_mib");
+}
+
+void Channel::set_capacity_advice(const std::string& what_to_raise) {
+  writer_ = protocol::MessageWriter(segment_->slot(me_), segment_->slot_bytes(me_), what_to_raise);
 }
 
 void Channel::check_health(const char* what, std::int64_t step, double waited_s) {

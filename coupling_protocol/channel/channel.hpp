@@ -43,6 +43,8 @@ class Channel {
   const std::byte* receive(const char* what, std::int64_t step);
   std::size_t receive_capacity() const { return segment_->slot_bytes(protocol::peer_of(me_)); }
   void release();
+  /// The text a CapacityError of our slot's writer ends with (which key to raise).
+  void set_capacity_advice(const std::string& what_to_raise);
   /// Marks this side failed (text for the peer and the orchestrator) and wakes everyone.
   void fail(const std::string& text) { segment_->set_failed(me_, text); }
 

@@ -1,5 +1,7 @@
 #include "coupling_protocol/protocol/coupling_section.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <string>
 
 namespace lbfea::coupling::protocol {
@@ -11,8 +13,9 @@ void add_coupling_section(Schema& schema) {
   s.string("traffic").def("links").choices({"links", "nodal"}).help("links: every crossing link; nodal: reduced to triangle nodes (exact for the linear distribution)");
   s.real("timeout_s").def(d.timeout_s).greater_than(0).help("seconds of peer silence before it counts as hung");
   s.integer("checkpoint_interval").def(d.checkpoint_interval).at_least(0).help("steps between checkpoints of both solvers; 0 = only at the end and on request");
-  s.integer("max_links").def(d.max_links).at_least(0).help("links one tractions message may carry; 0 = twice the scene's links");
-  s.real("slot_mib").def(0.0).at_least(0).help("MiB of each shared-memory message slot; 0 = sized from the synthetic scene");
+  s.integer("max_links").def(d.max_links).at_least(0).help("links one tractions message may carry; 0 = twice the synthetic scene's links, or as many as the slot holds");
+  s.real("slot_mib").def(0.0).at_least(0).help("MiB of each shared-memory message slot; 0 = sized from the synthetic scene, 64 MiB for other scenes");
+  s.integer("record_block_steps").def(d.record_block_steps).at_least(1).help("coupling steps per block of the --record file (RUN/coupling.blocks/); a crash loses at most the block being written");
   auto& y = schema.section("coupling.synthetic", "a synthetic scene with deterministic payloads (protocol tests)").optional();
   y.integer("particles").def(d.scene.particles).at_least(1);
   y.integer("nodes_per_particle").def(d.scene.nodes_per_particle).at_least(4);
@@ -32,6 +35,7 @@ CouplingConfig read_coupling(const Case& c) {
     cfg.checkpoint_interval = t.integer("checkpoint_interval");
     cfg.max_links = t.integer("max_links");
     cfg.slot_mib = t.real("slot_mib");
+    cfg.record_block_steps = t.integer("record_block_steps");
   }
   if (c.has("coupling.synthetic")) {
     const auto& t = c.table("coupling.synthetic");
@@ -44,7 +48,7 @@ CouplingConfig read_coupling(const Case& c) {
     cfg.scene.fluid_cells = t.integer("fluid_cells");
     cfg.scene.seed = t.integer("seed");
   }
-  if (cfg.max_links == 0) cfg.max_links = 2 * cfg.scene.particles * cfg.scene.links_per_particle;
+  if (cfg.max_links == 0 && cfg.synthetic) cfg.max_links = 2 * cfg.scene.particles * cfg.scene.links_per_particle;
   return cfg;
 }
 
@@ -77,6 +81,22 @@ std::uint64_t scene_hash(const CouplingConfig& cfg) {
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64, as Case::hash
   for (unsigned char ch : text) { h ^= ch; h *= 1099511628211ull; }
   return h;
+}
+
+std::size_t slot_bytes(const CouplingConfig& cfg, Role sender) {
+  if (cfg.slot_mib > 0) return static_cast<std::size_t>(cfg.slot_mib * 1048576.0);
+  if (!cfg.synthetic) return static_cast<std::size_t>(kDefaultSlotMib * 1048576.0);
+  const Scene scene = synthetic_scene(cfg);
+  if (sender == Role::Fluid) return std::max(hello_bytes(Scene{}), traction_bytes(scene));
+  return std::max(hello_bytes(scene), surface_bytes(scene));
+}
+
+std::string slot_advice(const CouplingConfig& cfg, std::size_t bytes) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f", static_cast<double>(bytes) / 1048576.0);
+  return std::string("raise coupling.slot_mib (each slot holds ") + buf + " MiB now" +
+         (cfg.slot_mib > 0 ? "" : cfg.synthetic ? ", sized from [coupling.synthetic]" : ", the default for a scene that is not synthetic") +
+         ")";
 }
 
 Scene synthetic_scene(const CouplingConfig& cfg) {

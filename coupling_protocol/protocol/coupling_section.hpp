@@ -5,7 +5,9 @@
 // defaults), so all three agree on the scene; scene_hash() is what the handshake compares.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/protocol/messages.hpp"
@@ -21,13 +23,20 @@ struct SyntheticScene {
   std::int64_t seed = 1;
 };
 
+/// Slot size of a scene that is not synthetic when coupling.slot_mib is 0 (the orchestrator cannot
+/// know a real scene's surface before the solid starts; pages are only used as they are touched).
+inline constexpr double kDefaultSlotMib = 64.0;
+
 struct CouplingConfig {
   std::int64_t substeps = 1;           ///< k: the solid advances once every k fluid steps
   Traffic traffic = Traffic::Links;
   double timeout_s = 30.0;
   std::int64_t checkpoint_interval = 0;  ///< steps; 0 = only at the end and on request
-  std::int64_t max_links = 0;          ///< links one Tractions message may carry; 0 = 2 x the scene's
-  double slot_mib = 0.0;               ///< size of each message slot; 0 = computed from the synthetic scene
+  std::int64_t max_links = 0;          ///< links one Tractions message may carry; 0 = 2 x the synthetic
+                                       ///< scene's, or as many as the slot holds for other scenes
+  double slot_mib = 0.0;               ///< size of each message slot; 0 = computed from the synthetic scene,
+                                       ///< kDefaultSlotMib for other scenes
+  std::int64_t record_block_steps = 10;  ///< coupling steps per block of a --record file
   bool synthetic = false;
   SyntheticScene scene;
 };
@@ -40,6 +49,11 @@ CouplingConfig read_coupling(const Case& c);
 void check_coupling(const Case& c);
 /// Identifies what both solvers must agree on (traffic, k, scene sizes, seed).
 std::uint64_t scene_hash(const CouplingConfig& cfg);
+/// Bytes of each slot (by sending role) for a case: from the synthetic scene, or coupling.slot_mib,
+/// or kDefaultSlotMib. Used by the orchestrator to create the segment.
+std::size_t slot_bytes(const CouplingConfig& cfg, Role sender);
+/// What to raise when a message does not fit its slot, with the current size, for the error text.
+std::string slot_advice(const CouplingConfig& cfg, std::size_t slot_bytes);
 /// The particle table of the synthetic scene (strip triangulation, deterministic).
 Scene synthetic_scene(const CouplingConfig& cfg);
 

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 
@@ -21,9 +22,22 @@ channel::WaitPolicy policy_of(const CouplingConfig& cfg) {
   return p;
 }
 
-std::unique_ptr<Recorder> recorder_for(RunContext& ctx, const Scene& scene) {
+std::unique_ptr<Recorder> recorder_for(RunContext& ctx, const Scene& scene, const CouplingConfig& cfg) {
   if (!ctx.options.record) return nullptr;
-  return std::make_unique<Recorder>(ctx.folder.dir() / "coupling.h5", scene, ctx.c.resolved_toml());
+  return std::make_unique<Recorder>(ctx.folder.dir() / "coupling.h5", scene, ctx.c.resolved_toml(),
+                                    cfg.record_block_steps);
+}
+
+/// A live channel over the named segment, its overflow errors naming the key to raise.
+Channel open_channel(RunContext& ctx, Segment& seg, Role me, const CouplingConfig& cfg) {
+  Channel ch(seg, me, policy_of(cfg), &ctx.interrupted);
+  ch.set_capacity_advice(slot_advice(cfg, seg.slot_bytes(me)));
+  return ch;
+}
+
+/// max_links 0 (not synthetic): as many links as the fluid's slot holds; both sides compute the same.
+std::uint64_t effective_max_links(std::uint64_t max_links, const Segment& seg) {
+  return max_links > 0 ? max_links : link_capacity(seg.slot_bytes(Role::Fluid));
 }
 
 void expect_step(std::int64_t got, std::int64_t want, const char* what) {
@@ -42,9 +56,15 @@ std::string hex(std::uint64_t h) {
 struct Buffer {
   std::vector<std::byte> bytes;
   MessageWriter writer;
-  void size(std::size_t n, const char* what) {
+  std::string what;
+  void size(std::size_t n, std::string what_to_raise) {
+    what = std::move(what_to_raise);
     bytes.assign(n, std::byte{0});
     writer = MessageWriter(bytes.data(), bytes.size(), what);
+  }
+  /// Grows (never shrinks) to hold a message of `n` bytes.
+  void ensure(std::size_t n) {
+    if (n > bytes.size()) size(n, what);
   }
 };
 
@@ -53,10 +73,11 @@ struct Buffer {
 class LiveSolid final : public SolidEndpoint {
  public:
   LiveSolid(RunContext& ctx, const CouplingConfig& cfg)
-      : ctx_(ctx), seg_(Segment::attach(ctx.options.channel)), ch_(seg_, Role::Solid, policy_of(cfg), &ctx.interrupted) {}
+      : ctx_(ctx), cfg_(cfg), seg_(Segment::attach(ctx.options.channel)), ch_(open_channel(ctx, seg_, Role::Solid, cfg)) {}
 
   void handshake(const Scene& scene, std::int64_t start) override {
     scene_ = scene;
+    scene_.max_links = effective_max_links(scene.max_links, seg_);
     if (seg_.scene_hash() != 0 && seg_.scene_hash() != scene.scene_hash)
       throw PeerFailure("handshake: the orchestrator's case hash " + hex(seg_.scene_hash()) + " differs from the solid's " +
                         hex(scene.scene_hash) + "; run both solvers on the same case and overrides");
@@ -67,7 +88,7 @@ class LiveSolid final : public SolidEndpoint {
     HelloView h = decode_hello(p, ch_.receive_capacity(), Role::Fluid);
     check_hello(h, Role::Solid, scene, start);
     ch_.release();
-    recorder_ = recorder_for(ctx_, scene_);
+    recorder_ = recorder_for(ctx_, scene_, cfg_);
   }
   SurfaceSlot surface_slot(std::int64_t step) override {
     auto& w = ch_.begin_send("slot for the next surface", step);
@@ -98,10 +119,15 @@ class LiveSolid final : public SolidEndpoint {
     ch_.release();
     if (recorder_) recorder_->commit();
   }
-  void fail(const std::string& text) override { ch_.fail(text); }
+  void fail(const std::string& text) override {
+    ch_.fail(text);
+    // What was exchanged before the failure stays in the recording (the open block is completed).
+    if (recorder_) try { recorder_->commit(); } catch (const std::exception&) {}
+  }
 
  private:
   RunContext& ctx_;
+  CouplingConfig cfg_;
   Segment seg_;
   Channel ch_;
   Scene scene_;
@@ -112,13 +138,13 @@ class LiveSolid final : public SolidEndpoint {
 class LiveFluid final : public FluidEndpoint {
  public:
   LiveFluid(RunContext& ctx, const CouplingConfig& cfg)
-      : ctx_(ctx), seg_(Segment::attach(ctx.options.channel)), ch_(seg_, Role::Fluid, policy_of(cfg), &ctx.interrupted) {}
+      : ctx_(ctx), cfg_(cfg), seg_(Segment::attach(ctx.options.channel)), ch_(open_channel(ctx, seg_, Role::Fluid, cfg)) {}
 
   const Scene& handshake(const Scene& expected, std::int64_t start) override {
     const std::byte* p = ch_.receive("Hello", start);
     HelloView h = decode_hello(p, ch_.receive_capacity(), Role::Solid);
     check_hello(h, Role::Fluid, expected, start);
-    scene_ = scene_from_hello(h, expected.max_links);
+    scene_ = scene_from_hello(h, effective_max_links(expected.max_links, seg_));
     if (!expected.particles.empty() && expected.particles.size() != scene_.particles.size())
       throw PeerFailure("handshake: the solid announces " + std::to_string(scene_.particles.size()) +
                         " particles, the fluid's case has " + std::to_string(expected.particles.size()));
@@ -126,7 +152,7 @@ class LiveFluid final : public FluidEndpoint {
     auto& w = ch_.begin_send("slot for its Hello", start);
     write_hello(w, Role::Fluid, scene_, start, static_cast<std::int32_t>(::getpid()), false);
     ch_.send();
-    recorder_ = recorder_for(ctx_, scene_);
+    recorder_ = recorder_for(ctx_, scene_, cfg_);
     return scene_;
   }
   SurfaceView receive_surface(std::int64_t step) override {
@@ -151,10 +177,15 @@ class LiveFluid final : public FluidEndpoint {
     ch_.release();
     if (recorder_) recorder_->commit();
   }
-  void fail(const std::string& text) override { ch_.fail(text); }
+  void fail(const std::string& text) override {
+    ch_.fail(text);
+    // What was exchanged before the failure stays in the recording (the open block is completed).
+    if (recorder_) try { recorder_->commit(); } catch (const std::exception&) {}
+  }
 
  private:
   RunContext& ctx_;
+  CouplingConfig cfg_;
   Segment seg_;
   Channel ch_;
   Scene scene_;
@@ -173,17 +204,18 @@ void check_recorded_hash(const Recording& rec, const Scene& mine) {
 
 class ReplaySolid final : public SolidEndpoint {
  public:
-  ReplaySolid(RunContext& ctx, const CouplingConfig&) : ctx_(ctx), rec_(*ctx.options.replay) {}
+  ReplaySolid(RunContext& ctx, const CouplingConfig& cfg) : ctx_(ctx), cfg_(cfg), rec_(*ctx.options.replay) {}
 
   void handshake(const Scene& scene, std::int64_t) override {
     scene_ = scene;
+    if (scene_.max_links == 0) scene_.max_links = kUnboundedLinks;
     check_recorded_hash(rec_, scene);
     if (rec_.has_scene() && rec_.scene(scene.max_links).particles.size() != scene.particles.size())
       throw InputError(rec_.path().string() + ": its particle table differs from this case's");
-    out_.size(surface_bytes(scene), "surface buffer");
-    ref_.size(surface_bytes(scene), "surface buffer");
-    in_.size(traction_bytes(scene), "the replayed tractions exceed coupling.max_links; raise it");
-    recorder_ = recorder_for(ctx_, scene_);
+    out_.size(surface_bytes(scene_), "surface buffer");
+    ref_.size(surface_bytes(scene_), "surface buffer");
+    in_.size(traction_bytes(scene_, 0), "the replayed tractions exceed coupling.max_links; raise it");
+    recorder_ = recorder_for(ctx_, scene_, cfg_);
   }
   SurfaceSlot surface_slot(std::int64_t step) override { return layout_surface(out_.writer, scene_, step, 0, 0); }
   void publish_surface(std::uint32_t control) override {
@@ -197,6 +229,7 @@ class ReplaySolid final : public SolidEndpoint {
     }
   }
   TractionView receive_tractions(std::int64_t step) override {
+    in_.ensure(traction_bytes(scene_, std::min(rec_.link_count(step), scene_.max_links)));
     rec_.tractions(step, scene_, in_.writer);
     TractionView v = decode_tractions(in_.bytes.data(), in_.bytes.size(), scene_);
     if (recorder_) recorder_->tractions(v);
@@ -215,6 +248,7 @@ class ReplaySolid final : public SolidEndpoint {
 
  private:
   RunContext& ctx_;
+  CouplingConfig cfg_;
   Recording rec_;
   Scene scene_;
   Buffer out_, ref_, in_;
@@ -229,14 +263,17 @@ class ReplayFluid final : public FluidEndpoint {
 
   const Scene& handshake(const Scene& expected, std::int64_t) override {
     check_recorded_hash(rec_, expected);
-    scene_ = rec_.scene(expected.max_links);
+    scene_ = rec_.scene(expected.max_links > 0 ? expected.max_links : kUnboundedLinks);
     scene_.scene_hash = expected.scene_hash;
     scene_.traffic = expected.traffic;
     scene_.substeps = expected.substeps;
     in_.size(surface_bytes(scene_), "surface buffer");
-    out_.size(traction_bytes(scene_), "raise coupling.max_links");
-    ref_.size(traction_bytes(scene_), "the recorded tractions exceed coupling.max_links; raise it");
-    recorder_ = recorder_for(ctx_, scene_);
+    // What the fluid produces: as a live slot would hold (coupling.max_links, or coupling.slot_mib).
+    out_.size(expected.max_links > 0 ? traction_bytes(scene_)
+                                     : slot_bytes(cfg_, Role::Fluid),
+              expected.max_links > 0 ? "raise coupling.max_links" : slot_advice(cfg_, slot_bytes(cfg_, Role::Fluid)));
+    ref_.size(traction_bytes(scene_, 0), "the recorded tractions exceed coupling.max_links; raise it");
+    recorder_ = recorder_for(ctx_, scene_, cfg_);
     return scene_;
   }
   SurfaceView receive_surface(std::int64_t step) override {
@@ -270,6 +307,7 @@ class ReplayFluid final : public FluidEndpoint {
     TractionView mine = decode_tractions(out_.bytes.data(), out_.bytes.size(), scene_);
     if (recorder_) recorder_->tractions(mine);
     if (rec_.has_tractions(mine.step)) {
+      ref_.ensure(traction_bytes(scene_, std::min(rec_.link_count(mine.step), scene_.max_links)));
       rec_.tractions(mine.step, scene_, ref_.writer);
       compare_tractions(mine, decode_tractions(ref_.bytes.data(), ref_.bytes.size(), scene_), rec_.path().string());
       ++compared_;

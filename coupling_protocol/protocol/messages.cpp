@@ -92,9 +92,14 @@ std::size_t surface_bytes(const Scene& s) {
   return sizeof(MessageHeader) + sizeof(SurfaceFixed) + s.particles.size() * sizeof(BodyFrame) +
          2 * 3 * s.n_nodes() * sizeof(double) + 64;
 }
-std::size_t traction_bytes(const Scene& s) {
-  std::size_t links = s.max_links * sizeof(Link), nodal = 3 * s.n_nodes() * sizeof(double);
+std::size_t traction_bytes(const Scene& s) { return traction_bytes(s, s.max_links); }
+std::size_t traction_bytes(const Scene& s, std::uint64_t n_links) {
+  std::size_t links = n_links * sizeof(Link), nodal = 3 * s.n_nodes() * sizeof(double);
   return sizeof(MessageHeader) + sizeof(TractionFixed) + (s.traffic == Traffic::Links ? links : nodal) + 64;
+}
+std::uint64_t link_capacity(std::size_t slot_bytes) {
+  const std::size_t fixed = sizeof(MessageHeader) + align8(sizeof(TractionFixed));
+  return slot_bytes > fixed ? (slot_bytes - fixed) / sizeof(Link) : 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -177,22 +182,28 @@ SurfaceSlot layout_surface(MessageWriter& w, const Scene& scene, std::int64_t st
   return s;
 }
 
-TractionSlot::TractionSlot(MessageWriter* w, TractionFixed* fixed, std::span<Link> links, std::span<double> nodal)
-    : w_(w), fixed_(fixed), links_(links), nodal_(nodal) {}
+TractionSlot::TractionSlot(MessageWriter* w, TractionFixed* fixed, std::span<Link> links, std::span<double> nodal,
+                           bool capped_by_max_links)
+    : w_(w), fixed_(fixed), links_(links), nodal_(nodal), capped_(capped_by_max_links) {}
+
+void TractionSlot::overflow(std::size_t wanted) const {
+  const std::string head = msg_name(Kind::Tractions, w_->header().step) + ": " + std::to_string(wanted) +
+                           " crossing links or more, ";
+  if (capped_)
+    throw CapacityError(head + "beyond coupling.max_links = " + std::to_string(links_.size()) +
+                        "; raise coupling.max_links");
+  throw CapacityError(head + "its slot holds " + std::to_string(links_.size()) + " (" +
+                      std::to_string(w_->capacity()) + " bytes); " +
+                      "raise coupling.slot_mib (or set coupling.max_links, which sizes the slot of a synthetic scene)");
+}
 
 Link& TractionSlot::add_link() {
-  if (n_links_ >= links_.size())
-    throw CapacityError(msg_name(Kind::Tractions, w_->header().step) + ": more than " +
-                        std::to_string(links_.size()) +
-                        " crossing links; raise coupling.max_links (the slot capacity in links)");
+  if (n_links_ >= links_.size()) overflow(n_links_ + 1);
   return links_[n_links_++];
 }
 
 std::span<Link> TractionSlot::add_links(std::size_t n) {
-  if (n > links_.size() - n_links_)
-    throw CapacityError(msg_name(Kind::Tractions, w_->header().step) + ": " + std::to_string(n_links_ + n) +
-                        " crossing links, the slot holds " + std::to_string(links_.size()) +
-                        "; raise coupling.max_links (the slot capacity in links)");
+  if (n > links_.size() - n_links_) overflow(n_links_ + n);
   auto out = links_.subspan(n_links_, n);
   n_links_ += n;
   return out;
@@ -218,9 +229,11 @@ TractionSlot layout_tractions(MessageWriter& w, const Scene& scene, std::int64_t
     // Everything left in the slot is room for links; finish() gives back what is unused.
     std::size_t start = (w.finish() + 7u) & ~std::size_t{7};
     std::size_t room = w.capacity() > start ? (w.capacity() - start) / sizeof(Link) : 0;
+    const bool capped = scene.max_links > 0 && scene.max_links <= room;
+    if (capped) room = static_cast<std::size_t>(scene.max_links);
     auto links = w.reserve<Link>(room);
     w.finish();
-    return TractionSlot(&w, fixed.data(), links, {});
+    return TractionSlot(&w, fixed.data(), links, {}, capped);
   }
   auto nodal = w.reserve<double>(3 * scene.n_nodes());
   w.finish();

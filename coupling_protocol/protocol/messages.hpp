@@ -144,7 +144,12 @@ struct Scene {
 /// Bytes a message needs, to size the slots from the scene.
 std::size_t hello_bytes(const Scene& s);
 std::size_t surface_bytes(const Scene& s);
-std::size_t traction_bytes(const Scene& s);
+std::size_t traction_bytes(const Scene& s);  ///< for s.max_links links (links traffic)
+std::size_t traction_bytes(const Scene& s, std::uint64_t links);
+/// Links a Tractions message can carry in a slot of `slot_bytes`.
+std::uint64_t link_capacity(std::size_t slot_bytes);
+/// max_links of a scene with no explicit bound: large, the buffers then being sized per message.
+inline constexpr std::uint64_t kUnboundedLinks = std::uint64_t{1} << 40;
 
 /// Lays out a message into a byte region of fixed capacity; every reservation is bounds-checked.
 class MessageWriter {
@@ -194,7 +199,8 @@ SurfaceSlot layout_surface(MessageWriter& w, const Scene& scene, std::int64_t st
 class TractionSlot {
  public:
   TractionSlot() = default;
-  TractionSlot(MessageWriter* w, TractionFixed* fixed, std::span<Link> links, std::span<double> nodal);
+  TractionSlot(MessageWriter* w, TractionFixed* fixed, std::span<Link> links, std::span<double> nodal,
+               bool capped_by_max_links = false);
   Traffic traffic() const { return static_cast<Traffic>(fixed_->traffic); }
   /// Appends one link; throws CapacityError when the slot is full.
   Link& add_link();
@@ -214,6 +220,8 @@ class TractionSlot {
   std::span<Link> links_;
   std::span<double> nodal_;
   std::size_t n_links_ = 0;
+  bool capped_ = false;  ///< the link room is coupling.max_links (else: what the slot holds)
+  [[noreturn]] void overflow(std::size_t wanted) const;
 };
 TractionSlot layout_tractions(MessageWriter& w, const Scene& scene, std::int64_t step, std::uint32_t control,
                               std::uint64_t sequence);

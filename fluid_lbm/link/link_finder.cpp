@@ -36,50 +36,76 @@ constexpr double kEdgeTol = 1e-12;
 
 }  // namespace
 
-std::vector<LinkCut> find_cut_links(const LatticeExtent& L, const SurfaceView& s) {
+std::vector<LinkCut> find_cut_links(const LatticeExtent& L, const SurfaceView& s, LinkSide side) {
   std::vector<LinkCut> cuts;
   const int n[3] = {L.nx, L.ny, L.nz};
-  for (std::size_t t = 0; t < s.triangle_count(); ++t) {
+  const std::int64_t triangles = static_cast<std::int64_t>(s.triangle_count());
+  for (std::int64_t t = 0; t < triangles; ++t) {
     V3 a = vertex(s, s.triangles[3 * t]), b = vertex(s, s.triangles[3 * t + 1]), c = vertex(s, s.triangles[3 * t + 2]);
     V3 e1 = sub(b, a), e2 = sub(c, a);
-    int lo[3], hi[3];
     const double mn[3] = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z})};
     const double mx[3] = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = static_cast<int>(std::ceil(mn[d] - 1.0));
-      hi[d] = static_cast<int>(std::floor(mx[d] + 1.0));
-    }
-    for (int z = lo[2]; z <= hi[2]; ++z) {
-      for (int y = lo[1]; y <= hi[1]; ++y) {
-        for (int x = lo[0]; x <= hi[0]; ++x) {
-          int w[3] = {x, y, z};
-          bool inside = true;
-          for (int d = 0; d < 3; ++d) inside = inside && wrap(w[d], n[d], L.periodic[d]);
-          if (!inside) continue;
-          const V3 p{double(x), double(y), double(z)};
-          const V3 tv = sub(p, a);
-          for (int i = 1; i < d3q19::Q; ++i) {
-            // The link's far end must be on the lattice too (a bounded face ends it otherwise).
-            bool end_ok = true;
-            for (int d = 0; d < 3 && end_ok; ++d) {
-              int e = w[d] + d3q19::c[i][d];
-              end_ok = wrap(e, n[d], L.periodic[d]);
-            }
-            if (!end_ok) continue;
-            const V3 dir{double(d3q19::c[i][0]), double(d3q19::c[i][1]), double(d3q19::c[i][2])};
-            const V3 pv = cross(dir, e2);
-            const double det = dot(e1, pv);
-            if (std::abs(det) < 1e-14) continue;  // link parallel to the triangle's plane
-            const double inv = 1.0 / det;
+    for (int i = 1; i <= d3q19::kPairs; ++i) {
+      // One lattice-line family (e_i and its opposite) at a time: a crossing at p + t e_i,
+      // t in [0, 1], is the link from p along e_i (q = t, if t > 0) and the link from p + e_i back
+      // along -e_i (q = 1 - t, if t < 1), so the two links of a cut lattice link are decided by one
+      // test and always come as a pair. The Moller-Trumbore quantities below do not depend on p;
+      // p runs over the starts whose segment can reach the triangle's box.
+      const int o = d3q19::opposite(i);
+      const V3 dir{double(d3q19::c[i][0]), double(d3q19::c[i][1]), double(d3q19::c[i][2])};
+      const V3 pv = cross(dir, e2);
+      const double det = dot(e1, pv);
+      if (std::abs(det) < 1e-14) continue;  // link parallel to the triangle's plane
+      // det = -e_i . normal: positive when the link along e_i enters through the front.
+      const bool want_forward = side == LinkSide::Both || (side == LinkSide::Entering) == (det > 0.0);
+      const bool want_reverse = side == LinkSide::Both || (side == LinkSide::Entering) == (det < 0.0);
+      const double inv = 1.0 / det;
+      int lo[3], hi[3];
+      for (int d = 0; d < 3; ++d) {
+        const int e = d3q19::c[i][d];
+        lo[d] = static_cast<int>(std::ceil(mn[d] - (e > 0 ? 1.0 : 0.0)));
+        hi[d] = static_cast<int>(std::floor(mx[d] + (e < 0 ? 1.0 : 0.0)));
+      }
+      // Along x only the starts whose segment reaches the triangle's plane can cross it: the
+      // signed distance s(x) = nrm . (p - a) must lie between 0 and -nrm . e_i. This only prunes
+      // (with a margin); the exact test below decides.
+      const V3 nrm = cross(e1, e2);
+      const double reach = -dot(nrm, dir);
+      const double s_lo = std::min(0.0, reach), s_hi = std::max(0.0, reach);
+      const double margin = 1e-9 * (std::abs(nrm.x) + std::abs(nrm.y) + std::abs(nrm.z)) + 1e-12;
+      for (int z = lo[2]; z <= hi[2]; ++z) {
+        for (int y = lo[1]; y <= hi[1]; ++y) {
+          int x0 = lo[0], x1 = hi[0];
+          if (std::abs(nrm.x) > 1e-12) {
+            const double k = nrm.y * (y - a.y) + nrm.z * (z - a.z) - nrm.x * a.x;
+            double xa = (s_lo - margin - k) / nrm.x, xb = (s_hi + margin - k) / nrm.x;
+            if (xa > xb) std::swap(xa, xb);
+            x0 = std::max(x0, static_cast<int>(std::ceil(xa)));
+            x1 = std::min(x1, static_cast<int>(std::floor(xb)));
+          }
+          for (int x = x0; x <= x1; ++x) {
+            const V3 p{double(x), double(y), double(z)};
+            const V3 tv = sub(p, a);
             const double u = dot(tv, pv) * inv;
             if (u < -kEdgeTol || u > 1.0 + kEdgeTol) continue;
             const V3 qv = cross(tv, e1);
             const double v = dot(dir, qv) * inv;
             if (v < -kEdgeTol || u + v > 1.0 + kEdgeTol) continue;
             const double q = dot(e2, qv) * inv;
-            if (!(q > 0.0 && q <= 1.0)) continue;
-            cuts.push_back({L.index(w[0], w[1], w[2]), i, static_cast<std::int32_t>(t), q,
-                            std::clamp(u, 0.0, 1.0), std::clamp(v, 0.0, 1.0)});
+            if (!(q >= 0.0 && q <= 1.0)) continue;
+            const bool forward = want_forward && q > 0.0, reverse = want_reverse && q < 1.0;
+            if (!forward && !reverse) continue;
+            // Both ends must be on the lattice (a bounded face ends the link otherwise).
+            int w[3] = {x, y, z}, f[3];
+            bool ok = true;
+            for (int d = 0; d < 3 && ok; ++d) {
+              f[d] = w[d] + d3q19::c[i][d];
+              ok = wrap(w[d], n[d], L.periodic[d]) && wrap(f[d], n[d], L.periodic[d]);
+            }
+            if (!ok) continue;
+            const double b1 = std::clamp(u, 0.0, 1.0), b2 = std::clamp(v, 0.0, 1.0);
+            if (forward) cuts.push_back({L.index(w[0], w[1], w[2]), i, static_cast<std::int32_t>(t), q, b1, b2});
+            if (reverse) cuts.push_back({L.index(f[0], f[1], f[2]), o, static_cast<std::int32_t>(t), 1.0 - q, b1, b2});
           }
         }
       }
@@ -88,8 +114,8 @@ std::vector<LinkCut> find_cut_links(const LatticeExtent& L, const SurfaceView& s
   // Each link once, with its nearest crossing; ties broken by triangle id so the result does not
   // depend on the order triangles were visited.
   std::sort(cuts.begin(), cuts.end(), [](const LinkCut& l, const LinkCut& r) {
-    if (l.node != r.node) return l.node < r.node;
-    if (l.dir != r.dir) return l.dir < r.dir;
+    const std::int64_t kl = l.node * 32 + l.dir, kr = r.node * 32 + r.dir;
+    if (kl != kr) return kl < kr;
     if (l.q != r.q) return l.q < r.q;
     return l.triangle < r.triangle;
   });

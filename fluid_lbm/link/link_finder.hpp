@@ -7,8 +7,9 @@
 // the triangle, so that boundary velocities (eq. 2.14) and link forces (eq. 2.13, distributed by
 // eq. 2.15 or linearly) can be interpolated to and from the triangle's nodes.
 //
-// The search is driven by the triangles, not by the lattice: each triangle tests only the links
-// whose start node lies in its bounding box grown by one spacing, so the cost grows with surface
+// The search is driven by the triangles, not by the lattice: each triangle tests, per lattice-line
+// family (a direction and its opposite, one test giving both links of a cut lattice link), only
+// the segments that can reach its bounding box and its plane, so the cost grows with surface
 // area, not with the domain. Segment-triangle tests use Moller & Trumbore (1997) with inclusive
 // edges; a link that crosses two triangles (through a shared edge or vertex, or a fold) keeps its
 // nearest crossing. Periodic axes wrap node indices, so a surface may straddle a periodic face
@@ -56,8 +57,14 @@ struct LinkCut {
   double b1 = 0, b2 = 0;
 };
 
+/// Which crossings count: all, or only those entering a triangle from its front, the side its
+/// normal (b - a) x (c - a) points to (for an outward-oriented closed surface: links from outside
+/// nodes into the particle, all a solid particle needs, at half the cost), or only those leaving.
+enum class LinkSide { Both, Entering, Leaving };
+
 /// All cut links of one surface, each (node, dir) once, sorted by (node, dir).
-std::vector<LinkCut> find_cut_links(const LatticeExtent& lattice, const SurfaceView& surface);
+std::vector<LinkCut> find_cut_links(const LatticeExtent& lattice, const SurfaceView& surface,
+                                    LinkSide side = LinkSide::Both);
 
 /// Sets flags[node] = value for every lattice node strictly enclosed by the closed surface
 /// (flags has one entry per node; others are left unchanged). Returns the number of nodes marked.

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "fluid_lbm/analytic/analytic.hpp"
+#include "fluid_lbm/setup/particle_case.hpp"
 
 namespace lbfea::fluid {
 namespace {
@@ -45,19 +46,23 @@ coupling::Schema fluid_schema() {
       .help("velocity of the uniform initial state");
   f.real("tg_u0").def(0.01).greater_than(0.0).less_than(0.3, "the Mach number would be too high")
       .help("Taylor-Green velocity amplitude");
-  f.string("analytic").def("none").choices({"none", "poiseuille", "couette", "taylor_green"})
+  f.string("analytic").def("none").choices({"none", "poiseuille", "couette", "taylor_green", "periodic_sphere_drag", "membrane_pressure"})
       .help("analytic solution to report relative_error against in summary.json");
   f.integer("check_interval").def(100).at_least(1).help("steps between mass/momentum/Mach/NaN checks");
   f.real("mach_limit").def(0.5).greater_than(0.0).help("largest |u|/c_s before the run stops as unstable");
   f.real("mass_tolerance").def(1e-6).greater_than(0.0)
       .help("largest relative change of total mass before the run stops as unstable");
   f.integer("threads").def(0).at_least(0).help("OpenMP threads; 0 = OpenMP's default");
+  f.integer("force_average_steps").def(0).at_least(0)
+      .help("particles: steps the reported mean force is averaged over; 0 = the last tenth of the run");
+  add_particle_schema(schema);
   schema.foreign("solid").foreign("coupling").foreign("particles");
   return schema;
 }
 
 void check_fluid_case(const coupling::Case& c) {
   const auto& f = c.table("fluid");
+  check_particle_case(c);
   for (int a = 0; a < 3; ++a) {
     const std::string lo = kFaceKeys[2 * a], hi = kFaceKeys[2 * a + 1];
     if ((f.string(lo) == "periodic") != (f.string(hi) == "periodic"))

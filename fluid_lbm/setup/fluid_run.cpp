@@ -9,6 +9,7 @@
 #include "fluid_lbm/analytic/compare.hpp"
 #include "fluid_lbm/io/field_output.hpp"
 #include "fluid_lbm/setup/fluid_case.hpp"
+#include "fluid_lbm/setup/particle_run.hpp"
 
 namespace lbfea::fluid {
 namespace {
@@ -49,6 +50,7 @@ void check(const Diagnostics& d, double mass0, const FluidSetup& setup, FluidSol
 }  // namespace
 
 coupling::RunResult run_fluid(coupling::RunContext& ctx) {
+  if (!ctx.c.tables("fluid.particle").empty()) return run_fluid_particles(ctx);
   const FluidSetup setup = read_fluid_case(ctx.c);
   if (setup.threads > 0) omp_set_num_threads(setup.threads);
   auto solver = FluidSolver::create(setup.params, setup.precision);

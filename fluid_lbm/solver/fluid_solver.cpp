@@ -78,6 +78,11 @@ class LatticeSolver final : public FluidSolver {
           double v[Q];
           gather(v, g.index(x, y, z));
           const std::size_t k = std::size_t(x) + std::size_t(g.nx) * (y + std::size_t(g.ny) * z);
+          if (mask_ != nullptr && (*mask_)[k] != 0) {  // not fluid: reported at rest, rho0
+            rho[k] = 1.0;
+            for (int a = 0; a < 3; ++a) u[3 * k + a] = 0.0;
+            continue;
+          }
           double m[4];
           node_moments(v, m);
           rho[k] = m[0];
@@ -89,12 +94,18 @@ class LatticeSolver final : public FluidSolver {
     const Grid& g = p_.grid;
     std::vector<Diagnostics> plane(std::size_t(g.nz));
     std::vector<double> dmass(std::size_t(g.nz), 0.0);
+    std::vector<std::int64_t> count(std::size_t(g.nz), 0);
+    const std::uint8_t* mask = mask_ == nullptr ? nullptr : mask_->data();
 #pragma omp parallel for schedule(static) if (g.interior_nodes() >= kParallelNodes)
     for (int z = 0; z < g.nz; ++z) {
       Diagnostics& d = plane[std::size_t(z)];
       double dm = 0.0;
+      std::int64_t nodes = 0;
       for (int y = 0; y < g.ny; ++y)
         for (int x = 0; x < g.nx; ++x) {
+          if (mask != nullptr && mask[x + std::int64_t(g.nx) * (y + std::int64_t(g.ny) * z)] != 0)
+            continue;
+          ++nodes;
           double v[Q];
           gather(v, g.index(x, y, z));
           bool finite = true;
@@ -115,12 +126,15 @@ class LatticeSolver final : public FluidSolver {
           }
         }
       dmass[std::size_t(z)] = dm;
+      count[std::size_t(z)] = nodes;
     }
     Diagnostics all;
     double dm = 0.0;
+    std::int64_t fluid_nodes = 0;
     for (int z = 0; z < g.nz; ++z) {
       const Diagnostics& d = plane[std::size_t(z)];
       dm += dmass[std::size_t(z)];
+      fluid_nodes += count[std::size_t(z)];
       for (int a = 0; a < 3; ++a) all.momentum[a] += d.momentum[a];
       if (d.max_mach > all.max_mach) {
         all.max_mach = d.max_mach;
@@ -131,8 +145,64 @@ class LatticeSolver final : public FluidSolver {
         all.first_nonfinite_node = d.first_nonfinite_node;
       }
     }
-    all.mass = double(g.interior_nodes()) + dm;
+    all.mass = double(fluid_nodes) + dm;
     return all;
+  }
+
+  void set_moving_links(const std::vector<MovingLink>& links) override {
+    const Grid& g = p_.grid;
+    const std::int64_t st = pop_.stride();
+    moving_.resize(links.size());
+    moving_value_.resize(links.size());
+    moving_momentum_.assign(links.size(), 0.0);
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      const MovingLink& l = links[k];
+      const int i = l.dir, o = opposite(i);
+      const int x = int(l.node % g.nx), y = int((l.node / g.nx) % g.ny), z = int(l.node / (std::int64_t(g.nx) * g.ny));
+      const std::int64_t n = g.index(x, y, z), far = n + g.offset(i);  // far may be a ghost
+      const double cu = c[i][0] * l.ub[0] + c[i][1] * l.ub[1] + c[i][2] * l.ub[2];
+      // Even: r's post-collision f*_i sits in its own slot o; r's odd half gathers direction o
+      // from slot i of r + c_i. Odd: r scattered f*_i into slot i of r + c_i; r's next even half
+      // reads direction o from its own slot o.
+      moving_[k] = {std::int64_t(o) * st + n, std::int64_t(i) * st + far, std::int64_t(i) * st + far,
+                    std::int64_t(o) * st + n, T(-6.0 * weight(i) * cu)};
+    }
+  }
+  const std::vector<double>& link_momentum() const override { return moving_momentum_; }
+  void set_node_mask(const std::vector<std::uint8_t>* mask) override {
+    if (mask != nullptr && std::int64_t(mask->size()) != p_.grid.interior_nodes())
+      throw std::invalid_argument("node mask: one entry per node expected");
+    mask_ = mask;
+  }
+
+  void set_node_state(int x, int y, int z, const NodeState& s) override {
+    double v[Q];
+    equilibrium(v, s.rho, s.u[0] - 0.5 * p_.body_force[0] / s.rho,
+                s.u[1] - 0.5 * p_.body_force[1] / s.rho, s.u[2] - 0.5 * p_.body_force[2] / s.rho);
+    const std::int64_t node = p_.grid.index(x, y, z);
+    // The arriving populations: own slots before an even half-step, the neighbours' opposite
+    // slots before an odd one (the inverse of gather()).
+    if ((t_ & 1) == 0)
+      for (int i = 0; i < Q; ++i) pop_[i][node] = T(v[i]);
+    else
+      for (int i = 0; i < Q; ++i) pop_[opposite(i)][node - p_.grid.offset(i)] = T(v[i]);
+  }
+
+  NodeState node_state(int x, int y, int z) const override {
+    double v[Q], m[4];
+    gather(v, p_.grid.index(x, y, z));
+    node_moments(v, m);
+    return {m[0], {m[1], m[2], m[3]}};
+  }
+
+  void set_node_relaxation(const std::vector<std::int64_t>& nodes, double tau) override {
+    if (tau_.empty()) throw std::logic_error("set_node_relaxation needs a relaxation field first");
+    if (!(tau > 0.5)) throw std::invalid_argument("relaxation field: tau must be > 1/2");
+    const Grid& g = p_.grid;
+    for (std::int64_t k : nodes) {
+      const int x = int(k % g.nx), y = int((k / g.nx) % g.ny), z = int(k / (std::int64_t(g.nx) * g.ny));
+      tau_[std::size_t(g.index(x, y, z))] = T(tau);
+    }
   }
 
   const FluidParams& params() const override { return p_; }
@@ -183,6 +253,10 @@ class LatticeSolver final : public FluidSolver {
     const T* tau = tau_.empty() ? nullptr : tau_.data();
     const auto& even_links = links_.after_even;
     const auto& odd_links = links_.after_odd;
+    const detail::MovingSlots<T>* moving = moving_.data();
+    const std::int64_t n_moving = std::int64_t(moving_.size());
+    T* moving_value = moving_value_.data();
+    double* moving_momentum = moving_momentum_.data();
     const long t0 = t_;
     const bool parallel = g.interior_nodes() >= kParallelNodes;
 #pragma omp parallel if (parallel)
@@ -190,9 +264,13 @@ class LatticeSolver final : public FluidSolver {
       if (((t0 + s) & 1) == 0) {
         detail::half_step<false, T, Force, NodeTau>(f, st, g, op, force_, tau, lambda);
         detail::apply_links(f, even_links.data(), std::int64_t(even_links.size()));
+        if (n_moving > 0)
+          detail::apply_moving_links<false>(f, moving, n_moving, moving_value, moving_momentum);
       } else {
         detail::half_step<true, T, Force, NodeTau>(f, st, g, op, force_, tau, lambda);
         detail::apply_links(f, odd_links.data(), std::int64_t(odd_links.size()));
+        if (n_moving > 0)
+          detail::apply_moving_links<true>(f, moving, n_moving, moving_value, moving_momentum);
       }
     }
     t_ += n;
@@ -203,6 +281,10 @@ class LatticeSolver final : public FluidSolver {
   BoundaryLinks<T> links_;
   BodyForce<T> force_;
   std::vector<T> tau_;
+  std::vector<detail::MovingSlots<T>> moving_;
+  std::vector<T> moving_value_;
+  std::vector<double> moving_momentum_;
+  const std::vector<std::uint8_t>* mask_ = nullptr;
   long t_ = 0;
 };
 

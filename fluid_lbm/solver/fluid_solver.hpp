@@ -14,6 +14,24 @@
 // per-node relaxation time are compile-time choices inside; FluidSolver is the run-time seam.
 // All loops use OpenMP static schedules and every reduction sums per z-plane in a fixed order, so
 // results are bit-identical for any thread count.
+//
+// Moving boundaries (particle surfaces, paper section 2.3): `set_moving_links` installs a sparse
+// list of cut links, applied after the box faces at the end of every half-step (so they take
+// precedence over a periodic copy across a face). For a link from fluid node r along c_i, crossing
+// the boundary that moves at u_b there, (2.14) with beta = 3 w_i and the reference density rho0 = 1:
+//   f_i'(r, t+1) = f*_i(r, t) - 6 w_i (c_i . u_b)        (i' = opposite(i), back into the fluid)
+// and the momentum exchange (2.13) of that link during the step, the force BY the fluid ON the
+// boundary (positive along c_i when the fluid pushes the boundary along c_i), taken relative to
+// the rest state f = w_i:
+//   F = c_i [(f*_i - w_i) + (f_i' - w_i)] = 2 c_i [f*_i - w_i - 3 w_i (c_i . u_b)].
+// The rest part 2 w_i c_i left out is the reference pressure rho0 c_s^2 = 1/3: it sums to zero
+// over any closed surface (links pair up along every lattice line, so totals, torques and the
+// momentum balance are unchanged), but spread to the nodes it would squeeze a deformable particle
+// with an isotropic pressure its stress-free state already carries, and on a membrane the few
+// unpaired links that graze it (crossing twice) would turn it into a spurious normal load.
+// `link_momentum()` holds the bracket m per link (F = c_i m) of the last step taken.
+// Links are applied in two phases (read all, then write all), so the two links of one lattice link
+// cut by a membrane (fluid on both sides) swap correctly. With no links, nothing is done.
 #pragma once
 
 #include <array>
@@ -48,6 +66,15 @@ struct NodeState {
 };
 using InitialField = std::function<NodeState(int x, int y, int z)>;
 
+/// One lattice link cut by a moving boundary: from fluid node `node` (interior index, x fastest:
+/// x + nx (y + ny z)) along D3Q19 direction `dir` (1..18), the boundary moving at `ub` (lattice
+/// units) where the link crosses it.
+struct MovingLink {
+  std::int64_t node = 0;
+  int dir = 0;
+  std::array<double, 3> ub{0.0, 0.0, 0.0};
+};
+
 /// Sums and extremes over the box, found in one pass (periodic checks).
 struct Diagnostics {
   double mass = 0.0;                              ///< sum of rho
@@ -74,7 +101,25 @@ class FluidSolver {
   virtual long time() const = 0;
   /// rho (n nodes) and u (3 n, interleaved), x fastest, at the current time.
   virtual void macroscopic(std::vector<double>& rho, std::vector<double>& u) const = 0;
+  /// Sums over the nodes that are fluid: a node whose mask entry is non-zero (see set_node_mask) is
+  /// skipped (the inside of a solid particle).
   virtual Diagnostics diagnose() const = 0;
+
+  /// Replaces the moving-boundary links (see the header comment); an empty list removes them.
+  virtual void set_moving_links(const std::vector<MovingLink>& links) = 0;
+  /// Per link of the last step taken: m = f*_i + f_i' (force on the boundary F = c_i m).
+  virtual const std::vector<double>& link_momentum() const = 0;
+  /// Nodes excluded from diagnose() (one byte per interior node, x fastest; non-zero = excluded),
+  /// or nullptr for none. Not owned: the caller keeps it alive and current.
+  virtual void set_node_mask(const std::vector<std::uint8_t>* mask) = 0;
+  /// Sets the populations arriving at node (x, y, z) at the current time to the equilibrium of s
+  /// (the refill of a node a particle uncovers); s.u is the macroscopic (force-corrected) velocity.
+  virtual void set_node_state(int x, int y, int z, const NodeState& s) = 0;
+  /// Density and force-corrected velocity at one node at the current time.
+  virtual NodeState node_state(int x, int y, int z) const = 0;
+  /// Changes the relaxation time at the given nodes (interior index, x fastest). Needs a
+  /// relaxation field (set_relaxation_field) already in place.
+  virtual void set_node_relaxation(const std::vector<std::int64_t>& nodes, double tau) = 0;
   virtual const FluidParams& params() const = 0;
   virtual Precision precision() const = 0;
   virtual std::size_t bytes() const = 0;  ///< population storage

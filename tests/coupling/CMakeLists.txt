@@ -12,8 +12,36 @@ lbfea_add_test(coupling_integration_tests SOURCES orchestrator_test.cpp
                LIBS lbfea::coupling LABELS integration TIMEOUT 120)
 target_link_libraries(coupling_integration_tests PRIVATE lbfea::hdf5)
 add_dependencies(coupling_integration_tests coupling_peer_fluid coupling_peer_solid lbfea)
+if(TARGET lbfea-fluid AND TARGET lbfea-solid)
+  target_compile_definitions(coupling_integration_tests PRIVATE LBFEA_REAL_SOLVERS)
+  add_dependencies(coupling_integration_tests lbfea-fluid lbfea-solid)
+endif()
 
-# Until coupling_protocol/CMakeLists.txt adds `add_subdirectory(bench)`.
-if(NOT TARGET lbfea-bench-coupling AND EXISTS ${PROJECT_SOURCE_DIR}/coupling_protocol/bench/CMakeLists.txt)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/coupling_protocol/bench ${PROJECT_BINARY_DIR}/coupling_protocol/bench)
+# A libFuzzer target of the message decoder, built only where clang has libFuzzer (the project's
+# compiler may be GCC, so clang compiles it directly), run by CTest for a bounded time (10 s, fixed
+# seed). Without clang the seeded mutator of fuzz_test.cpp stays the decoder's fuzz test.
+find_program(LBFEA_CLANGXX NAMES clang++ clang++-16 clang++-15 clang++-14)
+if(LBFEA_CLANGXX AND NOT DEFINED LBFEA_CLANG_HAS_LIBFUZZER)
+  set(probe ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer_probe.cpp)
+  file(WRITE ${probe} "#include <cstddef>\n#include <cstdint>\nextern \"C\" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }\n")
+  execute_process(COMMAND ${LBFEA_CLANGXX} -fsanitize=fuzzer ${probe} -o ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer_probe
+                  RESULT_VARIABLE probe_rc OUTPUT_QUIET ERROR_QUIET)
+  if(probe_rc EQUAL 0)
+    set(LBFEA_CLANG_HAS_LIBFUZZER ON CACHE INTERNAL "clang++ links -fsanitize=fuzzer")
+  else()
+    set(LBFEA_CLANG_HAS_LIBFUZZER OFF CACHE INTERNAL "clang++ links -fsanitize=fuzzer")
+  endif()
+endif()
+if(LBFEA_CLANG_HAS_LIBFUZZER)
+  set(fuzzer ${PROJECT_BINARY_DIR}/bin/coupling_fuzz_decoder)
+  set(proto ${PROJECT_SOURCE_DIR}/coupling_protocol/protocol)
+  add_custom_command(OUTPUT ${fuzzer}
+    COMMAND ${LBFEA_CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+            -I${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_decoder.cpp ${proto}/messages.cpp -o ${fuzzer}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_decoder.cpp ${proto}/messages.cpp ${proto}/messages.hpp
+    COMMENT "libFuzzer target of the coupling message decoder (clang)" VERBATIM)
+  add_custom_target(coupling_fuzz_decoder ALL DEPENDS ${fuzzer})
+  add_test(NAME coupling_fuzz_decoder
+           COMMAND ${fuzzer} -max_total_time=10 -seed=1 -rss_limit_mb=2048 -print_final_stats=1)
+  set_tests_properties(coupling_fuzz_decoder PROPERTIES LABELS unit TIMEOUT 60)
 endif()

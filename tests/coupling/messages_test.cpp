@@ -91,7 +91,9 @@ TEST(Messages, OverflowIsAClearError) {
 TEST(Messages, CountBeyondCapacityIsRejected) {
   Scene s = small_scene();
   Buf buf(traction_bytes(s) + 100 * sizeof(Link));
-  write_links(buf, s, 31);  // scene capacity is 30
+  Scene sender = s;  // a peer that believes in a larger capacity
+  sender.max_links = 100;
+  write_links(buf, sender, 31);  // the receiver's capacity is 30
   EXPECT_THROW(decode_tractions(buf.b.data(), buf.b.size(), s), DecodeError);
 }
 

@@ -1,9 +1,9 @@
 # Tests of lbfea::fluid and bin/lbfea-fluid.
 lbfea_add_test(fluid_unit_tests
-  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp
+  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp test_particle.cpp
   LIBS lbfea::fluid LABELS unit TIMEOUT 120)
 lbfea_add_test(fluid_validation_tests
-  SOURCES test_validation.cpp
+  SOURCES test_validation.cpp test_particle_validation.cpp
   LIBS lbfea::fluid LABELS validation TIMEOUT 300)
 lbfea_add_test(fluid_integration_tests
   SOURCES test_integration.cpp

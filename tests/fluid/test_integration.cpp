@@ -1,6 +1,7 @@
 // bin/lbfea-fluid started as a user would, on the shipped cases and on bad input.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -91,4 +92,45 @@ TEST(FluidExecutable, BadInputExitsWithTwo) {
   EXPECT_EQ(run((kCases / "couette.toml").string() + " --out " + out.string() +
                 " --set fluid.tau=0.4"), 2);
   EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
+// Guards the membrane case end to end: status ok, the outward force within the case's stated 1 %
+// of Delta p x area, fluids at rest, and the particle meshes written beside the fields.
+TEST(FluidExecutable, MembranePressureCaseReportsForceAndWritesMeshes) {
+  const auto out = fresh_dir("membrane_pressure");
+  ASSERT_EQ(run((kCases / "membrane_pressure.toml").string() + " --out " + out.string()), 0);
+  const auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["metrics"]["relative_error"].get<double>(), 0.01);
+  EXPECT_LT(s["metrics"]["max_mach"].get<double>(), 1e-12);
+  EXPECT_EQ(s["metrics"]["particles"].size(), 1u);
+  for (const char* f : {"particles_00000200.h5", "particles.xmf", "fields_00000200.h5"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+}
+
+// Guards the periodic-array drag case end to end: the sphere carries the body force
+// (force_balance_error < 1e-4 at steady state), no mass bookkeeping error (round-off), and, as a
+// regression against the value the case file states (relative_error 0.0056 at this position), the
+// drag factor within 2 % of K(phi): the case's position-to-position spread at R = 4 is 7 %, so a
+// change beyond 2 % here is a change of the method, not of luck.
+TEST(FluidExecutable, PeriodicSphereDragCaseReportsDragFactor) {
+  const auto out = fresh_dir("sphere_drag_periodic");
+  ASSERT_EQ(run((kCases / "sphere_drag_periodic.toml").string() + " --out " + out.string()), 0);
+  const auto m = summary(out)["metrics"];
+  EXPECT_LT(m["force_balance_error"].get<double>(), 1e-4);
+  EXPECT_LT(m["relative_error"].get<double>(), 0.02);
+  EXPECT_LT(std::abs(m["mass_bookkeeping_error"].get<double>()), 1e-12);
+}
+
+// Guards particle input checks: keys that only make sense for another kind of particle are
+// rejected with exit 2 (interior_density on a solid particle) before anything runs.
+TEST(FluidExecutable, ParticleKeyForTheWrongKindExitsWithTwo) {
+  const auto dir = fresh_dir("bad_particle");
+  fs::create_directories(dir);
+  const auto file = dir / "bad_particle.toml";
+  std::ofstream(file) << "[run]\nsteps = 10\n[fluid]\nnx = 12\nny = 12\nnz = 12\n"
+                         "[[fluid.particle]]\nkind = \"solid\"\nradius = 3.0\ncentre = [6.0, 6.0, 6.0]\n"
+                         "interior_density = 1.1\n";
+  EXPECT_EQ(run(file.string() + " --out " + (dir / "out").string()), 2);
+  EXPECT_FALSE(fs::exists(dir / "out" / "summary.json"));
 }

@@ -212,3 +212,28 @@ TEST(CaseFile, DidYouMeanStaysQuietForUnrelatedWords) {
   EXPECT_EQ(closest("viscosity", {"tau", "nx"}), "");
   EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);
 }
+
+TEST(CaseFile, OverridesReachRepeatedSections) {
+  // --set particle.radius=... sets every [[particle]] entry; particle[1].radius only the second;
+  // an index past the end or on a plain section is an error naming what is wrong.
+  auto p = write_case("rep", std::string(kGood) + "[[particle]]\nradius = 2\n[[particle]]\nradius = 3.5\n");
+  Case all = Case::load(p, test_schema(), {"particle.radius=1.25"});
+  EXPECT_DOUBLE_EQ(all.tables("particle")[0].real("radius"), 1.25);
+  EXPECT_DOUBLE_EQ(all.tables("particle")[1].real("radius"), 1.25);
+  Case one = Case::load(p, test_schema(), {"particle[1].radius=7"});
+  EXPECT_DOUBLE_EQ(one.tables("particle")[0].real("radius"), 2.0);
+  EXPECT_DOUBLE_EQ(one.tables("particle")[1].real("radius"), 7.0);
+  EXPECT_EQ(one.tables("particle")[1].where("radius"), "--set particle[1].radius=7");
+  auto msg = load_error(p, {"particle[2].radius=7"});
+  EXPECT_NE(msg.find("the case has 2 [[particle]] entries"), std::string::npos) << msg;
+  msg = load_error(p, {"fluid[0].tau=0.9"});
+  EXPECT_NE(msg.find("[fluid] is a plain section"), std::string::npos) << msg;
+  msg = load_error(p, {"particle[x].radius=7"});
+  EXPECT_NE(msg.find("section[index].key=value"), std::string::npos) << msg;
+}
+
+TEST(CaseFile, CommonSectionsWithDefaultsAreAlwaysPresent) {
+  Case c = Case::load(write_case("common", kGood), test_schema());
+  ASSERT_TRUE(c.has("output"));
+  EXPECT_EQ(c.table("output").integer("interval"), 0);
+}

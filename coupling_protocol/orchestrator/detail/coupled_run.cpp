@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -58,7 +59,6 @@ struct Child {
   bool running = false;
   int status = 0;
   std::chrono::steady_clock::time_point exited_at;
-  bool peer_alive_at_exit = false;
   bool killed_by_us = false;
 };
 
@@ -251,10 +251,13 @@ int run_coupled(int argc, char** argv) {
     log.info("removed stale shared-memory segment /dev/shm/" + name + " of a run that is gone");
 
   const protocol::CouplingConfig cfg = protocol::read_coupling(*c);
-  const protocol::Scene scene = protocol::synthetic_scene(cfg);
-  std::size_t fluid_bytes = std::max(protocol::hello_bytes(protocol::Scene{}), protocol::traction_bytes(scene));
-  std::size_t solid_bytes = std::max(protocol::hello_bytes(scene), protocol::surface_bytes(scene));
-  if (cfg.slot_mib > 0) fluid_bytes = solid_bytes = static_cast<std::size_t>(cfg.slot_mib * 1048576.0);
+  // Slots: from the synthetic scene, or coupling.slot_mib; a real scene's surface is known to the solid
+  // only, so it gets the default size, and a message that does not fit names coupling.slot_mib.
+  const std::size_t fluid_bytes = protocol::slot_bytes(cfg, Role::Fluid);
+  const std::size_t solid_bytes = protocol::slot_bytes(cfg, Role::Solid);
+  if (!cfg.synthetic && cfg.slot_mib <= 0)
+    log.info("coupling slots sized by default (" + std::to_string(static_cast<int>(protocol::kDefaultSlotMib)) +
+             " MiB each); set coupling.slot_mib for larger scenes");
   std::optional<channel::Segment> seg;
   try {
     seg.emplace(channel::Segment::create(channel::unique_segment_name(), fluid_bytes, solid_bytes,
@@ -322,8 +325,6 @@ int run_coupled(int argc, char** argv) {
       k.running = false;
       k.status = st;
       k.exited_at = std::chrono::steady_clock::now();
-      Child& other = kids[&k == &kids[0] ? 1 : 0];
-      k.peer_alive_at_exit = other.running;
       const bool ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
       if (!ok && first_failed == nullptr) {
         first_failed = &k;
@@ -362,26 +363,37 @@ int run_coupled(int argc, char** argv) {
   summary["steps"] = std::max(done_steps, 0L);
   int code = kExitOk;
   if (!start_error.empty() || first_failed != nullptr) {
-    // Who failed: a solver that died or exited with its own error; if the first to go reported a
-    // peer failure while its peer still ran, the peer is the one that hung.
-    Child* culprit = first_failed;
+    // Who failed, judged once both have gone (the order in which they are reaped is a race): a
+    // solver that died or exited with its own error (not a peer failure, not killed by us) is the
+    // culprit, the earliest such; otherwise one we had to kill after the abort hung; otherwise
+    // (both report each other, e.g. a handshake mismatch) the first to go.
+    auto own_failure = [](const Child& k) {
+      if (k.killed_by_us) return false;
+      if (WIFSIGNALED(k.status)) return true;
+      return WIFEXITED(k.status) && WEXITSTATUS(k.status) != kExitOk && WEXITSTATUS(k.status) != kExitPeer;
+    };
+    std::vector<Child*> by_exit{&kids[0], &kids[1]};
+    std::sort(by_exit.begin(), by_exit.end(), [](const Child* a, const Child* b) { return a->exited_at < b->exited_at; });
+    Child* culprit = nullptr;
     std::string why;
-    if (culprit == nullptr) {
-      why = start_error;
-    } else {
-      Child& other = kids[culprit == &kids[0] ? 1 : 0];
-      const bool peer_report = WIFEXITED(culprit->status) && WEXITSTATUS(culprit->status) == kExitPeer;
-      if (peer_report && culprit->peer_alive_at_exit) {
-        why = other.program + " stopped answering (hung or stopped) and was ended; " + culprit->program +
-              " reported it (" + describe(culprit->status) + ")";
+    for (Child* k : by_exit)
+      if (culprit == nullptr && k->pid > 0 && own_failure(*k)) culprit = k;
+    if (culprit != nullptr) {
+      why = culprit->program + " failed (" + describe(culprit->status) + ")";
+      code = WIFEXITED(culprit->status) ? WEXITSTATUS(culprit->status) : kExitPeer;
+    } else if (first_failed != nullptr) {
+      Child& other = kids[first_failed == &kids[0] ? 1 : 0];
+      if (other.killed_by_us) {
         culprit = &other;
+        why = other.program + " stopped answering (hung or stopped) and was ended; " + first_failed->program +
+              " reported it (" + describe(first_failed->status) + ")";
       } else {
+        culprit = first_failed;
         why = culprit->program + " failed (" + describe(culprit->status) + ")";
       }
-      code = WIFEXITED(first_failed->status) && WEXITSTATUS(first_failed->status) != kExitPeer
-                 ? WEXITSTATUS(first_failed->status)
-                 : kExitPeer;
-      if (culprit != first_failed) code = kExitPeer;
+      code = kExitPeer;
+    } else {
+      why = start_error;
     }
     if (code == kExitOk) code = kExitPeer;
     status = code == kExitInput ? "input_error" : code == kExitUnstable ? "unstable" : code == kExitPeer ? "peer_failure" : "error";
@@ -396,9 +408,16 @@ int run_coupled(int argc, char** argv) {
     log.info("error: " + why);
   }
   summary["status"] = status;
+  // The recording (head and blocks) moves to the run folder, also after a failure: the blocks
+  // completed before it stay readable.
   if (record && fs::exists(dir / "solid" / "coupling.h5")) {
     std::error_code ec;
     fs::rename(dir / "solid" / "coupling.h5", dir / "coupling.h5", ec);
+    if (fs::exists(dir / "solid" / "coupling.blocks")) {
+      fs::remove_all(dir / "coupling.blocks", ec);
+      fs::rename(dir / "solid" / "coupling.blocks", dir / "coupling.blocks", ec);
+    }
+    if (ec) log.info("could not move the recording to " + dir.string() + ": " + ec.message());
   }
   try {
     combine_resolved(dir);

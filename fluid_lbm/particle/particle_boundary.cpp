@@ -1,0 +1,418 @@
+#include "fluid_lbm/particle/particle_boundary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "fluid_lbm/lattice/d3q19.hpp"
+
+namespace lbfea::fluid {
+namespace {
+
+using namespace d3q19;
+
+int wrap_axis(int c, int n) {
+  c %= n;
+  return c < 0 ? c + n : c;
+}
+
+std::array<int, 3> coords(const LatticeExtent& L, std::int64_t k) {
+  return {int(k % L.nx), int((k / L.nx) % L.ny), int(k / (std::int64_t(L.nx) * L.ny))};
+}
+
+/// The neighbour of node k along c_i, or -1 across a wall face.
+std::int64_t neighbour(const LatticeExtent& L, std::int64_t k, int i) {
+  auto x = coords(L, k);
+  const int n[3] = {L.nx, L.ny, L.nz};
+  for (int a = 0; a < 3; ++a) {
+    x[a] += c[i][a];
+    if (L.periodic[a]) x[a] = wrap_axis(x[a], n[a]);
+    else if (x[a] < 0 || x[a] >= n[a]) return -1;
+  }
+  return L.index(x[0], x[1], x[2]);
+}
+
+double signed_volume(const SurfaceState& s) {
+  double v = 0.0;
+  for (std::size_t t = 0; t + 2 < s.triangles.size(); t += 3) {
+    const double* a = &s.xyz[3 * std::size_t(s.triangles[t])];
+    const double* b = &s.xyz[3 * std::size_t(s.triangles[t + 1])];
+    const double* c = &s.xyz[3 * std::size_t(s.triangles[t + 2])];
+    v += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0]);
+  }
+  return v / 6.0;
+}
+
+std::size_t nearest_node(const SurfaceState& s, const std::array<double, 3>& p) {
+  std::size_t best = 0;
+  double d2 = std::numeric_limits<double>::max();
+  for (std::size_t n = 0; n < s.xyz.size() / 3; ++n) {
+    double d = 0.0;
+    for (int a = 0; a < 3; ++a) d += (s.xyz[3 * n + a] - p[a]) * (s.xyz[3 * n + a] - p[a]);
+    if (d < d2) {
+      d2 = d;
+      best = n;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<ParticleSpec> particles)
+    : fluid_(fluid), specs_(std::move(particles)), state_(specs_.size()) {
+  const Grid& g = fluid.grid;
+  lattice_ = {g.nx, g.ny, g.nz, {fluid.faces.periodic(0), fluid.faces.periodic(1), fluid.faces.periodic(2)}};
+  mask_.assign(std::size_t(g.interior_nodes()), 0);
+  scratch_.assign(mask_.size(), 0);
+  for (const auto& s : specs_) {
+    any_solid_ = any_solid_ || s.kind == ParticleKind::Solid;
+    if (s.kind == ParticleKind::Membrane && s.interior_tau != 0.0 && !(s.interior_tau > 0.5))
+      throw std::invalid_argument("membrane interior_tau must be > 1/2 (or 0 for the exterior tau)");
+  }
+}
+
+std::span<const LinkCut> ParticleBoundary::cuts(std::size_t p) const {
+  return {cuts_.data() + state_[p].begin, state_[p].end - state_[p].begin};
+}
+
+std::vector<std::int64_t> ParticleBoundary::enclosed_nodes(const SurfaceView& s) {
+  mark_enclosed(lattice_, s, scratch_, 1);
+  // Collect (and clear) the marks inside the surface's bounding box, wrapped on periodic axes.
+  double lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::numeric_limits<double>::max();
+    hi[a] = -lo[a];
+  }
+  for (std::size_t n = 0; n < s.xyz.size() / 3; ++n)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], s.xyz[3 * n + a]);
+      hi[a] = std::max(hi[a], s.xyz[3 * n + a]);
+    }
+  const int n[3] = {lattice_.nx, lattice_.ny, lattice_.nz};
+  int from[3], to[3];
+  for (int a = 0; a < 3; ++a) {
+    from[a] = int(std::floor(lo[a]));
+    to[a] = int(std::ceil(hi[a]));
+    if (to[a] - from[a] + 1 >= n[a]) {  // spans the axis: scan it once
+      from[a] = 0;
+      to[a] = n[a] - 1;
+    }
+  }
+  std::vector<std::int64_t> nodes;
+  for (int z = from[2]; z <= to[2]; ++z)
+    for (int y = from[1]; y <= to[1]; ++y)
+      for (int x = from[0]; x <= to[0]; ++x) {
+        int w[3] = {x, y, z};
+        bool ok = true;
+        for (int a = 0; a < 3; ++a) {
+          if (lattice_.periodic[a]) w[a] = wrap_axis(w[a], n[a]);
+          else ok = ok && w[a] >= 0 && w[a] < n[a];
+        }
+        if (!ok) continue;
+        const std::int64_t k = lattice_.index(w[0], w[1], w[2]);
+        if (scratch_[std::size_t(k)] != 0) {
+          scratch_[std::size_t(k)] = 0;
+          nodes.push_back(k);
+        }
+      }
+  std::sort(nodes.begin(), nodes.end());
+  return nodes;
+}
+
+BoundaryUpdate ParticleBoundary::update(FluidSolver& solver, const std::vector<SurfaceState>& surfaces) {
+  if (surfaces.size() != specs_.size())
+    throw std::invalid_argument("particle boundary: one surface per particle expected");
+  BoundaryUpdate u;
+  const bool first = !initialised_;
+  std::vector<std::vector<std::int64_t>> fresh(specs_.size());  // uncovered nodes, to refill
+  std::vector<SurfaceView> views(specs_.size());
+  std::vector<std::vector<double>> shifted(specs_.size());
+
+  // 1. Which nodes each surface encloses, and what changed since the last update.
+  for (std::size_t p = 0; p < specs_.size(); ++p) {
+    const SurfaceState& s = surfaces[p];
+    if (s.velocity.size() != s.xyz.size())
+      throw std::invalid_argument("particle boundary: one velocity per surface node expected");
+    // The link finder puts node (i, j, k) at (i, j, k); the solver's frame has it at i + 1/2.
+    shifted[p].resize(s.xyz.size());
+    for (std::size_t k = 0; k < s.xyz.size(); ++k) shifted[p][k] = s.xyz[k] - 0.5;
+    views[p] = SurfaceView{shifted[p], s.triangles};
+    std::vector<std::int64_t> now = enclosed_nodes(views[p]);
+    std::vector<std::int64_t>& before = state_[p].inside;
+    std::vector<std::int64_t> gone, added;  // left the inside / joined it
+    std::set_difference(before.begin(), before.end(), now.begin(), now.end(), std::back_inserter(gone));
+    std::set_difference(now.begin(), now.end(), before.begin(), before.end(), std::back_inserter(added));
+    if (specs_[p].kind == ParticleKind::Solid) {
+      for (std::int64_t k : added) {
+        if (!first) {
+          const auto x = coords(lattice_, k);
+          mass_removed_ += solver.node_state(x[0], x[1], x[2]).rho;
+          u.mass_removed += solver.node_state(x[0], x[1], x[2]).rho;
+        }
+        mask_[std::size_t(k)] = 1;
+      }
+      for (std::int64_t k : gone) mask_[std::size_t(k)] = 0;
+      if (!first) {
+        u.covered += std::int64_t(added.size());
+        u.uncovered += std::int64_t(gone.size());
+        fresh[p] = gone;
+      }
+    } else {
+      const double inner = specs_[p].interior_tau;
+      if (inner != 0.0 && inner != fluid_.tau) {
+        if (first) {
+          std::vector<double> field(mask_.size(), fluid_.tau);
+          for (std::int64_t k : now) field[std::size_t(k)] = inner;
+          // Only the first membrane builds the field; later ones update their nodes.
+          if (p == 0 || std::none_of(specs_.begin(), specs_.begin() + std::ptrdiff_t(p), [&](const ParticleSpec& q) {
+                return q.kind == ParticleKind::Membrane && q.interior_tau != 0.0 && q.interior_tau != fluid_.tau;
+              }))
+            solver.set_relaxation_field(field);
+          else
+            solver.set_node_relaxation(now, inner);
+        } else {
+          solver.set_node_relaxation(added, inner);
+          solver.set_node_relaxation(gone, fluid_.tau);
+        }
+      }
+      if (!first) u.switched += std::int64_t(added.size() + gone.size());
+    }
+    before = std::move(now);
+  }
+
+  // 2. Refill the nodes solid particles uncovered: equilibrium at the mean density of the fluid
+  //    neighbours that were fluid before (not refilled now) and the nearest surface node's velocity.
+  for (std::size_t p = 0; p < specs_.size(); ++p) {
+    if (fresh[p].empty()) continue;
+    for (std::int64_t k : fresh[p]) scratch_[std::size_t(k)] = 1;
+    for (std::int64_t k : fresh[p]) {
+      double rho = 0.0;
+      int count = 0;
+      for (int i = 1; i < Q; ++i) {
+        const std::int64_t nb = neighbour(lattice_, k, i);
+        if (nb < 0 || mask_[std::size_t(nb)] != 0 || scratch_[std::size_t(nb)] != 0) continue;
+        const auto x = coords(lattice_, nb);
+        rho += solver.node_state(x[0], x[1], x[2]).rho;
+        ++count;
+      }
+      rho = count > 0 ? rho / count : 1.0;
+      const auto x = coords(lattice_, k);
+      const std::array<double, 3> at{x[0] + 0.5, x[1] + 0.5, x[2] + 0.5};
+      const std::size_t n = nearest_node(surfaces[p], at);
+      NodeState st;
+      st.rho = rho;
+      for (int a = 0; a < 3; ++a) st.u[a] = surfaces[p].velocity[3 * n + a];
+      solver.set_node_state(x[0], x[1], x[2], st);
+      mass_added_ += rho;
+      u.mass_added += rho;
+    }
+    for (std::int64_t k : fresh[p]) scratch_[std::size_t(k)] = 0;
+  }
+
+  // 3. The links of every surface, u_b interpolated at each crossing.
+  cuts_.clear();
+  points_.clear();
+  links_.clear();
+  for (std::size_t p = 0; p < specs_.size(); ++p) {
+    const SurfaceState& s = surfaces[p];
+    state_[p].begin = cuts_.size();
+    // A solid needs only the links from outside: those entering its surface, which for an
+    // outward-oriented mesh (positive enclosed volume) cross triangles from the front.
+    LinkSide side = LinkSide::Both;
+    if (specs_[p].kind == ParticleKind::Solid) side = signed_volume(s) >= 0.0 ? LinkSide::Entering : LinkSide::Leaving;
+    std::vector<LinkCut> found = find_cut_links(lattice_, views[p], side);
+    auto add = [&](const LinkCut& cut) {
+      const std::int32_t* t = &s.triangles[3 * std::size_t(cut.triangle)];
+      const double b[3] = {1.0 - cut.b1 - cut.b2, cut.b1, cut.b2};
+      MovingLink l;
+      l.node = cut.node;
+      l.dir = cut.dir;
+      std::array<double, 3> point{0.0, 0.0, 0.0};
+      for (int v = 0; v < 3; ++v)
+        for (int a = 0; a < 3; ++a) {
+          l.ub[a] += b[v] * s.velocity[3 * std::size_t(t[v]) + a];
+          point[a] += b[v] * s.xyz[3 * std::size_t(t[v]) + a];
+        }
+      cuts_.push_back(cut);
+      points_.push_back(point);
+      links_.push_back(l);
+    };
+    // Bounce-back conserves mass only if every kept link is consistent with the node flags: a
+    // link's population must not also stream to the far node. Where the surface passes exactly
+    // through a node (q = 1 seen from one end is q = 0 from the other, which the cast does not
+    // report), the two ends disagree, so:
+    //  * solid: keep a link from a fluid node if its far end is enclosed, or if the reverse link
+    //    was found too (a link that crosses the surface twice);
+    //  * membrane: keep every link and add its reverse where the cast missed it (same crossing
+    //    point, q' = 1 - q), so each cut lattice link bounces back from both ends.
+    auto by_key = [](const LinkCut& a, const LinkCut& b) { return a.node != b.node ? a.node < b.node : a.dir < b.dir; };
+    auto has = [&](std::int64_t node, int dir) {
+      return std::binary_search(found.begin(), found.end(), LinkCut{node, dir, 0, 0.0, 0.0, 0.0}, by_key);
+    };
+    const std::size_t first_link = cuts_.size();
+    for (const LinkCut& cut : found) {
+      if (mask_[std::size_t(cut.node)] != 0) continue;
+      const std::int64_t far = neighbour(lattice_, cut.node, cut.dir);
+      if (far < 0) continue;
+      if (specs_[p].kind == ParticleKind::Solid) {
+        if (mask_[std::size_t(far)] != 0 || has(far, opposite(cut.dir))) add(cut);
+      } else {
+        add(cut);
+        if (mask_[std::size_t(far)] == 0 && !has(far, opposite(cut.dir)))
+          add(LinkCut{far, opposite(cut.dir), cut.triangle, 1.0 - cut.q, cut.b1, cut.b2});
+      }
+    }
+    if (specs_[p].kind == ParticleKind::Membrane) {
+      // Keep the particle's links sorted by (node, dir) like the cast's (added reverses broke it).
+      std::vector<std::size_t> order(cuts_.size() - first_link);
+      for (std::size_t k = 0; k < order.size(); ++k) order[k] = first_link + k;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return by_key(cuts_[a], cuts_[b]); });
+      std::vector<LinkCut> c2;
+      std::vector<std::array<double, 3>> p2;
+      std::vector<MovingLink> l2;
+      for (std::size_t k : order) {
+        c2.push_back(cuts_[k]);
+        p2.push_back(points_[k]);
+        l2.push_back(links_[k]);
+      }
+      std::copy(c2.begin(), c2.end(), cuts_.begin() + std::ptrdiff_t(first_link));
+      std::copy(p2.begin(), p2.end(), points_.begin() + std::ptrdiff_t(first_link));
+      std::copy(l2.begin(), l2.end(), links_.begin() + std::ptrdiff_t(first_link));
+    }
+    if (specs_[p].kind == ParticleKind::Solid) {
+      // Every fluid node next to an enclosed node must have its link: a ray through a vertex or
+      // edge exactly may escape the cast while the parity rule counts it. Such a link gets the
+      // nearest triangle (by centroid), crossed at its centroid, halfway along.
+      // Checked around the enclosed nodes the found links reach (the surface's shell): a node
+      // none of whose links was found would need every ray around it to miss, which a closed
+      // surface does not allow.
+      std::vector<std::int64_t> shell;
+      for (const LinkCut& cut : found) {
+        const std::int64_t far = neighbour(lattice_, cut.node, cut.dir);
+        if (far >= 0 && mask_[std::size_t(far)] != 0 && mask_[std::size_t(cut.node)] == 0) shell.push_back(far);
+      }
+      std::sort(shell.begin(), shell.end());
+      shell.erase(std::unique(shell.begin(), shell.end()), shell.end());
+      for (std::int64_t k : shell)
+        for (int i = 1; i < Q; ++i) {
+          const std::int64_t r = neighbour(lattice_, k, opposite(i));  // k = r + c_i
+          if (r < 0 || mask_[std::size_t(r)] != 0) continue;
+          const LinkCut key{r, i, 0, 0.0, 0.0, 0.0};
+          const bool have = std::binary_search(found.begin(), found.end(), key, [](const LinkCut& a, const LinkCut& b) {
+            return a.node != b.node ? a.node < b.node : a.dir < b.dir;
+          });
+          if (have) continue;
+          const auto x = coords(lattice_, r);
+          const std::array<double, 3> mid{x[0] + 0.5 + 0.5 * c[i][0], x[1] + 0.5 + 0.5 * c[i][1], x[2] + 0.5 + 0.5 * c[i][2]};
+          std::int32_t best = 0;
+          double d2 = std::numeric_limits<double>::max();
+          for (std::size_t t = 0; t < s.triangles.size() / 3; ++t) {
+            double d = 0.0;
+            for (int a = 0; a < 3; ++a) {
+              double m = 0.0;
+              for (int v = 0; v < 3; ++v) m += s.xyz[3 * std::size_t(s.triangles[3 * t + v]) + a] / 3.0;
+              d += (m - mid[a]) * (m - mid[a]);
+            }
+            if (d < d2) {
+              d2 = d;
+              best = std::int32_t(t);
+            }
+          }
+          add(LinkCut{r, i, best, 0.5, 1.0 / 3.0, 1.0 / 3.0});
+          ++u.unmatched;
+        }
+    }
+    state_[p].end = cuts_.size();
+  }
+  u.links = std::int64_t(links_.size());
+  solver.set_moving_links(links_);
+  solver.set_node_mask(any_solid_ ? &mask_ : nullptr);
+  initialised_ = true;
+  return u;
+}
+
+ParticleLoad ParticleBoundary::load(const FluidSolver& solver, std::size_t p,
+                                    const std::array<double, 3>& about) const {
+  const std::vector<double>& m = solver.link_momentum();
+  ParticleLoad load;
+  for (std::size_t k = state_[p].begin; k < state_[p].end; ++k) {
+    const int i = cuts_[k].dir;
+    const double f[3] = {c[i][0] * m[k], c[i][1] * m[k], c[i][2] * m[k]};
+    const double r[3] = {points_[k][0] - about[0], points_[k][1] - about[1], points_[k][2] - about[2]};
+    for (int a = 0; a < 3; ++a) load.force[a] += f[a];
+    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (len > 0.0) load.normal += (f[0] * r[0] + f[1] * r[1] + f[2] * r[2]) / len;
+    load.torque[0] += r[1] * f[2] - r[2] * f[1];
+    load.torque[1] += r[2] * f[0] - r[0] * f[2];
+    load.torque[2] += r[0] * f[1] - r[1] * f[0];
+  }
+  load.links = std::int64_t(state_[p].end - state_[p].begin);
+  return load;
+}
+
+void ParticleBoundary::nodal_forces(const FluidSolver& solver, std::size_t p, const SurfaceState& s,
+                                    Spreading how, double sigma_f, std::vector<double>& out) const {
+  const std::vector<double>& m = solver.link_momentum();
+  const std::size_t nodes = s.xyz.size() / 3;
+  out.assign(3 * nodes, 0.0);
+  if (how == Spreading::Linear) {
+    for (std::size_t k = state_[p].begin; k < state_[p].end; ++k) {
+      const LinkCut& cut = cuts_[k];
+      const std::int32_t* t = &s.triangles[3 * std::size_t(cut.triangle)];
+      const double b[3] = {1.0 - cut.b1 - cut.b2, cut.b1, cut.b2};
+      for (int v = 0; v < 3; ++v)
+        for (int a = 0; a < 3; ++a) out[3 * std::size_t(t[v]) + a] += b[v] * c[cut.dir][a] * m[k];
+    }
+    return;
+  }
+  if (!(sigma_f > 0.0)) throw std::invalid_argument("Gaussian spreading needs sigma_F > 0");
+  // Nodes in buckets of size 3 sigma_F: a link's weights come from the 27 buckets around it.
+  const double h = 3.0 * sigma_f;
+  auto key = [h](double x, double y, double z) {
+    const std::int64_t i = std::int64_t(std::floor(x / h)), j = std::int64_t(std::floor(y / h)),
+                       k = std::int64_t(std::floor(z / h));
+    return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791);
+  };
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> bucket;
+  for (std::size_t n = 0; n < nodes; ++n) bucket[key(s.xyz[3 * n], s.xyz[3 * n + 1], s.xyz[3 * n + 2])].push_back(n);
+  std::vector<std::pair<std::size_t, double>> w;
+  for (std::size_t k = state_[p].begin; k < state_[p].end; ++k) {
+    const auto& x = points_[k];
+    w.clear();
+    double sum = 0.0;
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          const auto it = bucket.find(key(x[0] + di * h, x[1] + dj * h, x[2] + dk * h));
+          if (it == bucket.end()) continue;
+          for (std::size_t n : it->second) {
+            double d2 = 0.0;
+            for (int a = 0; a < 3; ++a) d2 += (s.xyz[3 * n + a] - x[a]) * (s.xyz[3 * n + a] - x[a]);
+            if (d2 > h * h) continue;
+            const double wj = std::exp(-d2 / (sigma_f * sigma_f));
+            w.emplace_back(n, wj);
+            sum += wj;
+          }
+        }
+    if (w.empty() || !(sum > 0.0)) {  // no node within 3 sigma_F: fall back to the triangle
+      const std::int32_t* t = &s.triangles[3 * std::size_t(cuts_[k].triangle)];
+      const double b[3] = {1.0 - cuts_[k].b1 - cuts_[k].b2, cuts_[k].b1, cuts_[k].b2};
+      for (int v = 0; v < 3; ++v) w.emplace_back(std::size_t(t[v]), b[v]);
+      sum = 1.0;
+    }
+    // Hash collisions could list a bucket twice; a node seen twice would be weighted twice, so
+    // dedupe by node id.
+    std::sort(w.begin(), w.end());
+    w.erase(std::unique(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.first == b.first; }), w.end());
+    sum = 0.0;
+    for (const auto& [n, wj] : w) sum += wj;
+    const int i = cuts_[k].dir;
+    for (const auto& [n, wj] : w)
+      for (int a = 0; a < 3; ++a) out[3 * n + a] += wj / sum * c[i][a] * m[k];
+  }
+}
+
+}  // namespace lbfea::fluid

@@ -1,0 +1,130 @@
+// Particles seen from the fluid: each step, from every particle's surface (node positions and
+// velocities, triangles), the lattice links it cuts (section 2.3, link/link_finder.hpp), the
+// moving-boundary bounce-back (2.14) on them with u_b interpolated at the crossing from the
+// triangle's nodal velocities (barycentric, i.e. linear, as the paper says), and afterwards the
+// link forces (2.13) summed per particle or spread to the surface nodes (section 2.4, 2.15).
+//
+// Two kinds of particle:
+//  * Solid (the ALD method, Aidun, Lu & Ding 1998, paper section 2.1): nodes the surface encloses
+//    are not fluid. They stay in the dense kernel (masking it would slow every other node) but are
+//    cut off from the fluid by the links and excluded from diagnostics (FluidSolver::set_node_mask).
+//    When the particle moves, a node it covers leaves the fluid with its mass (`mass_removed`);
+//    a node it uncovers is refilled with the equilibrium at the mean density of its fluid
+//    neighbours and the velocity of the nearest surface node (`mass_added`). Links start only at
+//    fluid nodes.
+//  * Membrane (a capsule, paper sections 3.1-3.2, 4): fluid on both sides; both links of a lattice
+//    link across the membrane bounce back, each from its own side. Each node's inside flag is kept
+//    current as the membrane moves; an interior relaxation time (viscosity contrast, e.g. 6 cP
+//    haemoglobin in 1.2 cP plasma) goes through FluidSolver's per-node tau, updated only at the
+//    nodes that change side. Nodes that change side keep their populations.
+//
+// Sign convention: every force here is the force BY the fluid ON the particle (momentum given to
+// the surface); per link F = c_i m, m = (f*_i - w_i) + (f_i' - w_i) (FluidSolver::link_momentum),
+// i.e. (2.13) 2 c_i [f*_i - 3 w_i rho0 c_i.u_b] less the reference-pressure part 2 w_i c_i, which
+// sums to zero over the closed surface (see solver/fluid_solver.hpp); acting at the crossing point
+// r + q c_i, at t + 1/2.
+//
+// Coordinates: the solver's frame, node (i, j, k) at (i + 1/2, j + 1/2, k + 1/2), box faces at
+// 0 and n, lattice units. Surfaces may straddle periodic faces (unwrapped coordinates).
+// Limits: particles must not overlap one another; one step per update (links follow the surface
+// each step); the reference density rho0 = 1 in the (2.14) term; a solid particle must stay more
+// than one spacing from a wall face (its links must end on the lattice).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "fluid_lbm/link/link_finder.hpp"
+#include "fluid_lbm/solver/fluid_solver.hpp"
+
+namespace lbfea::fluid {
+
+enum class ParticleKind { Solid, Membrane };
+
+/// What the fluid needs to know of a particle beyond its surface.
+struct ParticleSpec {
+  ParticleKind kind = ParticleKind::Solid;
+  double interior_tau = 0.0;  ///< membranes: relaxation time inside; 0 = the exterior tau
+};
+
+/// One particle's surface at the current time.
+struct SurfaceState {
+  std::span<const double> xyz;        ///< 3 per node
+  std::span<const double> velocity;   ///< 3 per node
+  std::span<const std::int32_t> triangles;
+};
+
+/// Force and torque by the fluid on one particle during the last step.
+struct ParticleLoad {
+  std::array<double, 3> force{0.0, 0.0, 0.0};
+  std::array<double, 3> torque{0.0, 0.0, 0.0};  ///< about the point given to load()
+  double normal = 0.0;  ///< sum of F . (x - about) / |x - about|: outward force on a sphere about its centre
+  std::int64_t links = 0;
+};
+
+/// What one update changed.
+struct BoundaryUpdate {
+  std::int64_t links = 0;
+  std::int64_t covered = 0, uncovered = 0;  ///< solid particles: nodes that left / rejoined the fluid
+  std::int64_t switched = 0;                ///< membranes: nodes that changed side
+  std::int64_t unmatched = 0;  ///< fluid-to-solid links the ray cast missed (degenerate grazing), added
+  double mass_added = 0.0, mass_removed = 0.0;
+};
+
+/// How link forces are spread to the surface nodes (section 2.4).
+enum class Spreading {
+  Linear,   ///< barycentric weights on the crossed triangle's three nodes
+  Gaussian  ///< (2.15): w_j = exp(-d_j^2 / sigma_F^2) over nodes within 3 sigma_F, normalised
+};
+
+class ParticleBoundary {
+ public:
+  ParticleBoundary(const FluidParams& fluid, std::vector<ParticleSpec> particles);
+
+  /// Finds the links of every surface (in the order of the specs), refills / removes nodes of
+  /// solid particles that moved, keeps membrane inside flags and interior tau current, and installs
+  /// the links in the solver. The first call sets up the geometry (no mass is counted then).
+  BoundaryUpdate update(FluidSolver& solver, const std::vector<SurfaceState>& surfaces);
+
+  /// After solver.advance(1): force and torque (about `about`) on particle p.
+  ParticleLoad load(const FluidSolver& solver, std::size_t p, const std::array<double, 3>& about) const;
+  /// After solver.advance(1): the link forces of particle p spread to the nodes of its surface
+  /// (the one given to the last update; 3 per node). The total force is kept (to round-off):
+  /// each link's weights sum to one.
+  void nodal_forces(const FluidSolver& solver, std::size_t p, const SurfaceState& surface,
+                    Spreading how, double sigma_f, std::vector<double>& out) const;
+
+  std::size_t particle_count() const { return specs_.size(); }
+  /// Nodes not fluid (inside a solid particle), one byte per node, x fastest.
+  const std::vector<std::uint8_t>& solid_mask() const { return mask_; }
+  /// Nodes enclosed by particle p's surface (sorted interior indices), as of the last update.
+  const std::vector<std::int64_t>& enclosed(std::size_t p) const { return state_[p].inside; }
+  /// Particle p's links as of the last update (the solver's link list holds them in this order).
+  std::span<const LinkCut> cuts(std::size_t p) const;
+  double mass_added() const { return mass_added_; }      ///< since the first update
+  double mass_removed() const { return mass_removed_; }  ///< since the first update
+
+ private:
+  struct State {
+    std::vector<std::int64_t> inside;  ///< sorted
+    std::size_t begin = 0, end = 0;    ///< range in cuts_ / the solver's links
+  };
+  std::vector<std::int64_t> enclosed_nodes(const SurfaceView& s);
+
+  FluidParams fluid_;
+  LatticeExtent lattice_;
+  std::vector<ParticleSpec> specs_;
+  std::vector<State> state_;
+  std::vector<std::uint8_t> mask_, scratch_;
+  std::vector<LinkCut> cuts_;
+  std::vector<std::array<double, 3>> points_;  ///< crossing point of each link (solver frame, unwrapped)
+  std::vector<MovingLink> links_;
+  std::vector<double> shifted_;
+  bool initialised_ = false;
+  bool any_solid_ = false;
+  double mass_added_ = 0.0, mass_removed_ = 0.0;
+};
+
+}  // namespace lbfea::fluid

@@ -1,0 +1,317 @@
+#include "fluid_lbm/setup/particle_run.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <sstream>
+
+#include "fluid_lbm/analytic/sphere_drag.hpp"
+#include "fluid_lbm/io/field_output.hpp"
+#include "fluid_lbm/lattice/d3q19.hpp"
+#include "fluid_lbm/particle/prescribed_particle.hpp"
+#include "fluid_lbm/setup/fluid_case.hpp"
+#include "fluid_lbm/setup/particle_case.hpp"
+
+namespace lbfea::fluid {
+namespace {
+
+using Vec = std::array<double, 3>;
+
+/// Particle surfaces (nodes, triangles, nodal link forces) as one HDF5 file per output step and an
+/// XDMF series of triangle meshes (one grid per particle) that ParaView opens beside fields.xmf.
+class ParticleOutput {
+ public:
+  explicit ParticleOutput(std::filesystem::path dir) : dir_(std::move(dir)), series_(dir_ / "particles.xmf", "particles") {}
+  void write(long step, const std::vector<SurfaceState>& s, const std::vector<std::vector<double>>& forces) {
+    char name[64];
+    std::snprintf(name, sizeof name, "particles_%08ld.h5", step);
+    coupling::io::H5File h5(dir_ / name);
+    std::ostringstream xml;
+    xml << "<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Spatial\">\n  <Time Value=\"" << step << "\"/>\n";
+    for (std::size_t p = 0; p < s.size(); ++p) {
+      const std::string base = "particle_" + std::to_string(p);
+      const std::uint64_t n = s[p].xyz.size() / 3, t = s[p].triangles.size() / 3;
+      h5.write(base + "/xyz", s[p].xyz.data(), {n, 3});
+      h5.write(base + "/velocity", s[p].velocity.data(), {n, 3});
+      h5.write(base + "/triangles", s[p].triangles.data(), {t, 3});
+      h5.write(base + "/link_force", forces[p].data(), {n, 3});
+      xml << "  <Grid Name=\"" << base << "\" GridType=\"Uniform\">\n"
+          << "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << t << "\">\n"
+          << coupling::io::xdmf_data_item(name, base + "/triangles", {t, 3}, "Int", 4) << "\n    </Topology>\n"
+          << "    <Geometry GeometryType=\"XYZ\">\n"
+          << coupling::io::xdmf_data_item(name, base + "/xyz", {n, 3}, "Float", 8) << "\n    </Geometry>\n"
+          << "    <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
+          << coupling::io::xdmf_data_item(name, base + "/velocity", {n, 3}, "Float", 8) << "\n    </Attribute>\n"
+          << "    <Attribute Name=\"link_force\" AttributeType=\"Vector\" Center=\"Node\">\n"
+          << coupling::io::xdmf_data_item(name, base + "/link_force", {n, 3}, "Float", 8) << "\n    </Attribute>\n"
+          << "  </Grid>\n";
+    }
+    xml << "</Grid>";
+    h5.attribute("time", double(step));
+    h5.commit();
+    series_.add_step(double(step), xml.str());
+  }
+
+ private:
+  std::filesystem::path dir_;
+  coupling::io::XdmfSeries series_;
+};
+
+std::string node_name(const std::array<int, 3>& n) {
+  std::ostringstream s;
+  s << "node (" << n[0] << "," << n[1] << "," << n[2] << ")";
+  return s.str();
+}
+
+}  // namespace
+
+coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
+  const FluidSetup setup = read_fluid_case(ctx.c);
+  const std::vector<ParticleSetup> parts = read_particles(ctx.c);
+  if (setup.threads > 0) omp_set_num_threads(setup.threads);
+  auto solver = FluidSolver::create(setup.params, setup.precision);
+  const Grid& g = setup.params.grid;
+  const double volume = double(g.interior_nodes());
+
+  std::vector<ParticleSpec> specs;
+  std::vector<PrescribedParticle> moving;
+  for (const auto& p : parts) {
+    specs.push_back(p.spec);
+    moving.emplace_back(icosphere(p.mesh_level, p.radius, p.centre), p.centre,
+                        p.prescribed ? p.velocity : Vec{0, 0, 0}, p.prescribed ? p.angular_velocity : Vec{0, 0, 0});
+  }
+  bool any_moves = false;
+  for (const auto& m : moving) any_moves = any_moves || m.moves();
+  ParticleBoundary boundary(setup.params, specs);
+  std::vector<SurfaceState> surfaces;
+  for (auto& m : moving) surfaces.push_back(m.at(0.0));
+  const BoundaryUpdate first = boundary.update(*solver, surfaces);
+
+  // Initial state: the case's initial field; membrane interiors at their interior_density.
+  std::vector<double> rho_inside(std::size_t(g.interior_nodes()), 0.0);
+  for (std::size_t p = 0; p < parts.size(); ++p)
+    if (parts[p].spec.kind == ParticleKind::Membrane)
+      for (std::int64_t k : boundary.enclosed(p)) rho_inside[std::size_t(k)] = parts[p].interior_density;
+  const InitialField base = setup.initial_field();
+  solver->initialize([&](int x, int y, int z) {
+    NodeState s = base(x, y, z);
+    const double r = rho_inside[std::size_t(x + std::int64_t(g.nx) * (y + std::int64_t(g.ny) * z))];
+    if (r > 0.0) s.rho = r;
+    return s;
+  });
+
+  FieldOutput out(ctx.folder.dir());
+  ParticleOutput pout(ctx.folder.dir());
+  const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
+  const long steps = ctx.steps, check_every = setup.check_interval;
+  const long window = std::max(1L, ctx.c.table("fluid").integer("force_average_steps") > 0
+                                       ? long(ctx.c.table("fluid").integer("force_average_steps"))
+                                       : steps / 10);
+  const long window_start = std::max(0L, steps - window);
+  ctx.folder.log().info("fluid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" + std::to_string(g.nz) +
+                        " with " + std::to_string(parts.size()) + " particle(s), " +
+                        std::to_string(first.links) + " links, " + std::to_string(omp_get_max_threads()) + " threads");
+
+  std::vector<std::vector<double>> nodal(parts.size());
+  auto write_particles = [&](long step) {
+    for (std::size_t p = 0; p < parts.size(); ++p)
+      boundary.nodal_forces(*solver, p, surfaces[p], Spreading::Linear, 0.0, nodal[p]);
+    pout.write(step, surfaces, nodal);
+  };
+
+  const Diagnostics d0 = solver->diagnose();
+  Diagnostics d = d0;
+  auto check = [&](long step) {
+    d = solver->diagnose();
+    const double expected = d0.mass + boundary.mass_added() - boundary.mass_removed();
+    std::string which, where, detail;
+    if (!d.finite) {
+      which = "nan";
+      where = node_name(d.first_nonfinite_node);
+      detail = "a population is NaN or Inf (first such node in x-fastest order)";
+    } else if (d.max_mach > setup.mach_limit) {
+      which = "mach";
+      where = node_name(d.max_mach_node);
+      detail = "Mach number " + std::to_string(d.max_mach) + " exceeds fluid.mach_limit";
+    } else if (std::abs(d.mass - expected) > setup.mass_tolerance * d0.mass) {
+      which = "mass";
+      where = "whole box";
+      detail = "fluid mass off its bookkeeping (initial + refilled - covered) by " +
+               std::to_string((d.mass - expected) / d0.mass) + " (relative), beyond fluid.mass_tolerance";
+    } else {
+      return;
+    }
+    const auto file = out.write(*solver, "unstable");
+    ctx.folder.log().warn("check '" + which + "' failed at step " + std::to_string(step) + ", " + where + ": " +
+                          detail + "; fields written to " + file.filename().string());
+    throw coupling::NumericalInstability(which, step, where, detail);
+  };
+  check(0);
+  if (interval > 0) {
+    out.write(*solver);
+    write_particles(0);
+  }
+
+  struct Sum {
+    Vec force{0, 0, 0}, torque{0, 0, 0};
+    long n = 0;
+  };
+  std::vector<Sum> mean(parts.size());
+  std::vector<ParticleLoad> last(parts.size());
+  std::vector<nlohmann::json> history(parts.size(), nlohmann::json::array());
+  Vec momentum_sum{0, 0, 0};
+  double mass_sum = 0.0;
+  long momentum_samples = 0;
+  const long sample_every = std::max(1L, window / 50);
+  std::int64_t unmatched = first.unmatched, links_min = first.links, links_max = first.links;
+  double step_seconds = 0.0;
+  std::string status = "ok";
+  for (long t = 0; t < steps; ++t) {
+    if (ctx.interrupted) {
+      status = "interrupted";
+      break;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    if (any_moves && t > 0) {
+      for (std::size_t p = 0; p < moving.size(); ++p) surfaces[p] = moving[p].at(double(t));
+      const BoundaryUpdate u = boundary.update(*solver, surfaces);
+      unmatched += u.unmatched;
+      links_min = std::min(links_min, u.links);
+      links_max = std::max(links_max, u.links);
+    }
+    solver->advance(1);
+    step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    for (std::size_t p = 0; p < parts.size(); ++p) {
+      last[p] = boundary.load(*solver, p, moving[p].centre(double(t)));
+      if (t >= window_start) {
+        for (int a = 0; a < 3; ++a) {
+          mean[p].force[a] += last[p].force[a];
+          mean[p].torque[a] += last[p].torque[a];
+        }
+        ++mean[p].n;
+      }
+    }
+    const long done = t + 1;
+    if (t >= window_start && (done - window_start) % sample_every == 0) {
+      const Diagnostics s = solver->diagnose();
+      for (int a = 0; a < 3; ++a) momentum_sum[a] += s.momentum[a];
+      mass_sum += s.mass;
+      ++momentum_samples;
+    }
+    ctx.status.update(done);
+    if (done % check_every == 0 || done == steps) {
+      check(done);
+      for (std::size_t p = 0; p < parts.size(); ++p)
+        history[p].push_back({done, last[p].force[0], last[p].force[1], last[p].force[2], last[p].normal,
+                              boundary.enclosed(p).size()});
+    }
+    if (interval > 0 && done % interval == 0) {
+      out.write(*solver);
+      write_particles(done);
+    }
+  }
+  if (interval == 0 || solver->time() % interval != 0) {
+    out.write(*solver);
+    write_particles(solver->time());
+  }
+
+  coupling::RunResult r;
+  r.steps = solver->time();
+  r.status = status;
+  auto& m = r.metrics;
+  m["mlups"] = step_seconds > 0 ? volume * double(r.steps) / step_seconds / 1e6 : 0.0;
+  m["threads"] = omp_get_max_threads();
+  m["mass"] = d.mass;
+  m["mass_added"] = boundary.mass_added();
+  m["mass_removed"] = boundary.mass_removed();
+  m["mass_bookkeeping_error"] = (d.mass - d0.mass - boundary.mass_added() + boundary.mass_removed()) / d0.mass;
+  m["unmatched_links"] = unmatched;
+  m["links_range"] = {links_min, links_max};
+  m["max_mach"] = d.max_mach;
+  m["nu"] = setup.nu();
+  m["force_average_window"] = {window_start, r.steps};
+  m["force_convention"] = "force BY the fluid ON the particle, sum of link momentum exchanges (2.13), lattice units";
+  Vec U{0, 0, 0};
+  for (int a = 0; a < 3; ++a) U[a] = momentum_samples > 0 ? momentum_sum[a] / momentum_samples / volume : 0.0;
+  const double fluid_mass = momentum_samples > 0 ? mass_sum / momentum_samples : d.mass;
+  m["superficial_momentum"] = U;
+  nlohmann::json plist = nlohmann::json::array();
+  std::vector<Vec> fmean(parts.size());
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const auto& ref = moving[p].reference();
+    for (int a = 0; a < 3; ++a) fmean[p][a] = mean[p].n > 0 ? mean[p].force[a] / mean[p].n : 0.0;
+    Vec tmean{0, 0, 0};
+    for (int a = 0; a < 3; ++a) tmean[a] = mean[p].n > 0 ? mean[p].torque[a] / mean[p].n : 0.0;
+    plist.push_back({{"kind", parts[p].spec.kind == ParticleKind::Solid ? "solid" : "membrane"},
+                     {"force", last[p].force},
+                     {"torque", last[p].torque},
+                     {"force_mean", fmean[p]},
+                     {"torque_mean", tmean},
+                     {"normal_force", last[p].normal},
+                     {"links", last[p].links},
+                     {"enclosed_nodes", boundary.enclosed(p).size()},
+                     {"mesh_volume", ref.volume()},
+                     {"mesh_area", ref.area()},
+                     {"mesh_edge", ref.mean_edge_length()},
+                     {"centre", moving[p].centre(double(r.steps))},
+                     {"history_columns", {"step", "fx", "fy", "fz", "normal", "enclosed_nodes"}},
+                     {"history", history[p]}});
+  }
+  m["particles"] = plist;
+
+  if (status == "ok" && setup.analytic == "periodic_sphere_drag") {
+    // Along the body force: the drag F, the relative superficial velocity U = (P - M U_p) / V, and
+    // K = F / (6 pi mu a U) with mu = rho0 nu, against K(phi) at the nominal (mesh) radius.
+    const Vec& gf = setup.params.body_force;
+    const double gn = std::sqrt(gf[0] * gf[0] + gf[1] * gf[1] + gf[2] * gf[2]);
+    const Vec e{gf[0] / gn, gf[1] / gn, gf[2] / gn};
+    const Vec& up = moving[0].velocity();
+    double F = 0.0, Urel = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      F += fmean[0][a] * e[a];
+      Urel += (U[a] - fluid_mass / volume * up[a]) * e[a];
+    }
+    const double a = parts[0].radius, nu = setup.nu();
+    const double phi = analytic::sphere_fraction(a, g.nx, g.ny, g.nz);
+    const double K = F / (6.0 * std::numbers::pi * nu * a * Urel);
+    const double Kref = analytic::hasimoto_k(phi);
+    const double F_balance = gn * double(g.interior_nodes() - std::int64_t(boundary.enclosed(0).size()));
+    // Hydrodynamic radius: the a_h for which the series gives the measured drag.
+    double ah = a;
+    for (int it = 0; it < 100; ++it)
+      ah = F / (6.0 * std::numbers::pi * nu * Urel * analytic::hasimoto_k(analytic::sphere_fraction(ah, g.nx, g.ny, g.nz)));
+    m["analytic"] = "periodic_sphere_drag";
+    m["phi"] = phi;
+    m["reference"] = Kref;
+    m["reference_meaning"] =
+        "K(phi) of Hasimoto (1959) / Sangani & Acrivos (1982), simple cubic array, nominal radius; "
+        "relative_error = |K - K(phi)| / K(phi), K = F / (6 pi mu a U), U the superficial velocity";
+    m["drag_factor"] = K;
+    m["relative_error"] = std::abs(K - Kref) / Kref;
+    m["drag"] = F;
+    m["drag_force_balance"] = F_balance;
+    m["force_balance_error"] = std::abs(F - F_balance) / F_balance;
+    m["superficial_velocity"] = Urel;
+    m["hydrodynamic_radius"] = ah;
+    m["hydrodynamic_radius_minus_mesh_radius"] = ah - a;
+  }
+  if (status == "ok" && setup.analytic == "membrane_pressure") {
+    // A fixed membrane holding a denser interior at rest: the outward force is Delta p x area.
+    const double dp = (parts[0].interior_density - 1.0) * d3q19::cs2;
+    const double area = moving[0].reference().area();
+    m["analytic"] = "membrane_pressure";
+    m["reference"] = dp * area;
+    m["reference_meaning"] =
+        "c_s^2 (interior_density - 1) x mesh area; relative_error = |outward link force - reference| / reference";
+    m["relative_error"] = std::abs(last[0].normal - dp * area) / std::abs(dp * area);
+    m["net_force_over_normal"] = std::sqrt(last[0].force[0] * last[0].force[0] + last[0].force[1] * last[0].force[1] +
+                                           last[0].force[2] * last[0].force[2]) / std::abs(last[0].normal);
+  }
+  ctx.folder.log().info("done: " + m.dump().substr(0, 2000));
+  return r;
+}
+
+}  // namespace lbfea::fluid

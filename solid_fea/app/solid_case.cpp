@@ -1,0 +1,617 @@
+#include "solid_fea/app/solid_case.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "solid_fea/app/studies.hpp"
+#include "solid_fea/assembly/static_solve.hpp"
+#include "solid_fea/io/surface_writer.hpp"
+#include "solid_fea/mesh/generators.hpp"
+#include "solid_fea/mesh/gmsh.hpp"
+#include "solid_fea/modal/modal.hpp"
+
+namespace lbfea::solid {
+
+using coupling::Case;
+using coupling::CaseTable;
+using coupling::InputError;
+using nlohmann::json;
+
+void add_solid_sections(coupling::Schema& schema) {
+  auto& s = schema.section("solid", "the finite-element particle solver (lbfea-solid)");
+  s.string("analysis")
+      .def("transient")
+      .choices({"transient", "static", "modal"})
+      .help(
+          "transient: Newmark in time; static: K x = F with supports; modal: frequencies per type");
+  s.real("dt").def(1.0).greater_than(0).help("solid time step (lattice units)");
+  s.real("newmark_beta")
+      .def(0.25)
+      .greater_than(0)
+      .at_most(0.5)
+      .help("Newmark beta: 1/4 unconditionally stable; 1/6 (paper) needs dt/T_min <= 0.551");
+  s.real("newmark_gamma").def(0.5).at_least(0.5).help("Newmark gamma (1/2: no numerical damping)");
+  s.string("mass").def("lumped").choices({"lumped", "consistent"}).help("mass matrix");
+  s.string("solver")
+      .def("sparse")
+      .choices({"sparse", "dense"})
+      .help("sparse: CHOLMOD factor of K'; dense: precomputed inverse (the paper's O(n^2))");
+  s.integer("threads").def(0).at_least(0).help(
+      "threads for the particle solves (0: OMP_NUM_THREADS / all cores)");
+  s.string("supports")
+      .def("minimal")
+      .choices({"minimal", "simply_supported_edges", "none"})
+      .help(
+          "static analysis: minimal = 3-2-1 supports removing rigid motion only; "
+          "simply_supported_edges = plate edges w = 0 (in-plane and drilling DOFs held)");
+  s.string("verify")
+      .def("none")
+      .choices({"none", "shell_inflation", "shell_breathing", "plate_bending"})
+      .help(
+          "verification study against an analytic reference (uses the first type and "
+          "[solid.load])");
+  s.reals("refine_l_fea")
+      .def(std::vector<double>{})
+      .help(
+          "extra mesh sizes for the verification study; with them summary.json reports "
+          "observed_order");
+  s.real("breathing_steps_per_period")
+      .def(200.0)
+      .at_least(20)
+      .help("shell_breathing: transient steps per period");
+  s.real("breathing_periods").def(6.0).at_least(2).help("shell_breathing: periods to run");
+
+  auto& t = schema.section("solid.type", "a particle type (mesh, material); repeat for several")
+                .repeated();
+  t.string("name").required().help("name the particles refer to");
+  t.string("kind")
+      .def("shell")
+      .choices({"shell", "solid", "rigid"})
+      .help(
+          "shell: 3-node shells (membranes, capsules, RBCs); solid: tetrahedra; rigid: 6 DOF body");
+  t.string("shape")
+      .def("sphere")
+      .choices({"sphere", "ellipsoid", "rbc", "plate", "gmsh"})
+      .help("built-in shape or Gmsh file");
+  t.real("radius").def(10.0).greater_than(0).help("sphere radius");
+  t.reals("semi_axes")
+      .def(std::vector<double>{4.0, 4.0, 1.1})
+      .length(3)
+      .help("ellipsoid semi-axes a, b, c");
+  t.real("diameter")
+      .def(24.0)
+      .greater_than(0)
+      .help("rbc: major diameter (the paper: 24 lattice units)");
+  t.real("side").def(20.0).greater_than(0).help("plate: side of the square");
+  t.real("l_fea").def(2.0).greater_than(0).help("target mean element edge length");
+  t.string("gmsh_file").def("").help("shape gmsh: MSH 4.1 ASCII file, relative to the case file");
+  t.real("E").def(1.0).greater_than(0).help("Young's modulus");
+  t.real("nu")
+      .def(0.3)
+      .greater_than(-1)
+      .less_than(0.5, "the material would not be elastic")
+      .help("Poisson ratio");
+  t.real("rho").def(1.0).greater_than(0).help("density (mass per volume)");
+  t.real("thickness").def(0.1).greater_than(0).help("shell thickness");
+  t.real("membrane_shear_modulus")
+      .def(0.0)
+      .at_least(0)
+      .help("G_M (2D); with bending_stiffness replaces E and thickness (formulas.md)");
+  t.real("bending_stiffness").def(0.0).at_least(0).help("k_b; used with membrane_shear_modulus");
+  t.real("drilling").def(1e-3).greater_than(0).help("drilling stiffness factor (small)");
+  t.reals("damping_ratios")
+      .def(std::vector<double>{0.0, 0.0})
+      .length(2)
+      .help("Rayleigh damping ratios zeta1, zeta2");
+  t.reals("damping_frequencies")
+      .def(std::vector<double>{0.1, 1.0})
+      .length(2)
+      .help("circular frequencies omega1, omega2 where the ratios apply");
+
+  auto& p = schema.section("solid.particle", "one particle; repeat for several").repeated();
+  p.string("type").required().help("name of a [[solid.type]]");
+  p.reals("position").def(std::vector<double>{0, 0, 0}).length(3).help("centre of mass");
+  p.reals("rotation")
+      .def(std::vector<double>{0, 0, 0})
+      .length(3)
+      .help("rotation vector of the body axes (rad)");
+  p.reals("velocity").def(std::vector<double>{0, 0, 0}).length(3).help("initial velocity");
+  p.reals("angular_velocity")
+      .def(std::vector<double>{0, 0, 0})
+      .length(3)
+      .help("initial angular velocity");
+
+  auto& l = schema.section("solid.load", "prescribed loads of a standalone run").optional();
+  l.real("pressure").def(0.0).help("uniform internal pressure on every surface (> 0 inflates)");
+  l.reals("history_times")
+      .def(std::vector<double>{})
+      .help("load factor history: times (increasing)");
+  l.reals("history_values")
+      .def(std::vector<double>{})
+      .help("load factor history: values (held after the last)");
+  l.integers("nodal_force_nodes")
+      .def(std::vector<std::int64_t>{})
+      .help("nodes (0-based) that carry nodal_force");
+  l.reals("nodal_force")
+      .def(std::vector<double>{0, 0, 0})
+      .length(3)
+      .help("force on each listed node (lab frame)");
+}
+
+coupling::Schema solid_schema() {
+  coupling::Schema s = coupling::Schema::with_common_sections();
+  add_solid_sections(s);
+  s.foreign("fluid");
+  s.foreign("coupling");
+  return s;
+}
+
+namespace {
+
+const CaseTable* load_table(const Case& c) {
+  return c.has("solid.load") ? &c.table("solid.load") : nullptr;
+}
+
+double history_factor(const CaseTable* load, double t) {
+  if (!load) return 1.0;
+  const auto& ts = load->reals("history_times");
+  const auto& vs = load->reals("history_values");
+  if (ts.empty()) return 1.0;
+  if (t <= ts.front()) return vs.front();
+  for (std::size_t i = 1; i < ts.size(); ++i)
+    if (t <= ts[i]) return vs[i - 1] + (vs[i] - vs[i - 1]) * (t - ts[i - 1]) / (ts[i] - ts[i - 1]);
+  return vs.back();
+}
+
+}  // namespace
+
+void check_solid_case(const Case& c) {
+  const CaseTable& s = c.table("solid");
+  const auto& types = c.tables("solid.type");
+  if (types.empty())
+    s.fail("analysis",
+           "needs at least one [[solid.type]]; add one (see cases/shell_breathing.toml)");
+  std::map<std::string, const CaseTable*> names;
+  for (const auto& t : types) {
+    if (!names.emplace(t.string("name"), &t).second)
+      t.fail("name", "is used by two types; give each type its own name");
+    const std::string kind = t.string("kind"), shape = t.string("shape");
+    if (shape == "gmsh" && t.string("gmsh_file").empty())
+      t.fail("shape", "needs solid.type.gmsh_file");
+    if (kind == "solid" && (shape == "rbc" || shape == "plate"))
+      t.fail("shape", "has no tetrahedral mesh; solid types are sphere, ellipsoid or gmsh");
+    if (kind == "rigid" && shape == "plate")
+      t.fail("shape", "is not a closed surface; a rigid type needs one");
+    if ((t.real("membrane_shear_modulus") > 0) != (t.real("bending_stiffness") > 0))
+      t.fail("membrane_shear_modulus", "and bending_stiffness must be given together (or neither)");
+    const auto& w = t.reals("damping_frequencies");
+    if (w[0] <= 0 || w[1] <= 0 || w[0] == w[1])
+      t.fail("damping_frequencies", "must be two different positive circular frequencies");
+  }
+  for (const auto& p : c.tables("solid.particle"))
+    if (!names.count(p.string("type")))
+      p.fail(
+          "type", "names no [[solid.type]]; known: " + [&] {
+            std::string k;
+            for (const auto& [n, t] : names) k += (k.empty() ? "" : ", ") + n;
+            return k;
+          }());
+  const std::string analysis = s.string("analysis"), verify = s.string("verify");
+  if (analysis == "transient" && c.tables("solid.particle").empty())
+    s.fail("analysis", "is transient but the case has no [[solid.particle]]; add one");
+  if (const CaseTable* l = load_table(c)) {
+    const auto &ts = l->reals("history_times"), &vs = l->reals("history_values");
+    if (ts.size() != vs.size())
+      l->fail("history_values", "must have as many entries as history_times");
+    for (std::size_t i = 1; i < ts.size(); ++i)
+      if (!(ts[i] > ts[i - 1])) l->fail("history_times", "must be strictly increasing");
+  }
+  const CaseTable& first = types.front();
+  auto need = [&](const std::string& kind, const std::string& shape, const std::string& an) {
+    if (first.string("kind") != kind || first.string("shape") != shape)
+      s.fail("verify", "needs the first [[solid.type]] to be kind = \"" + kind + "\", shape = \"" +
+                           shape + "\"");
+    if (analysis != an) s.fail("verify", "runs with solid.analysis = \"" + an + "\"");
+  };
+  if (verify == "shell_inflation") need("shell", "sphere", "static");
+  if (verify == "plate_bending") need("shell", "plate", "static");
+  if (verify == "shell_breathing") need("shell", "sphere", "modal");
+  if ((verify == "shell_inflation" || verify == "plate_bending") &&
+      (!load_table(c) || load_table(c)->real("pressure") == 0))
+    s.fail("verify", "needs a load: set solid.load.pressure");
+  if (analysis == "static" && first.string("kind") == "rigid")
+    s.fail("analysis", "static needs an elastic type");
+}
+
+TypeDescription build_type(const CaseTable& t, const CaseTable& solid,
+                           const std::filesystem::path& case_dir) {
+  TypeDescription d;
+  d.name = t.string("name");
+  d.kind = t.string("kind");
+  d.shape = t.string("shape");
+  d.shell.material = {t.real("E"), t.real("nu"), t.real("rho")};
+  d.shell.thickness = t.real("thickness");
+  d.shell.drilling = t.real("drilling");
+  if (t.real("membrane_shear_modulus") > 0) {
+    d.shell = from_membrane(t.real("membrane_shear_modulus"), t.real("bending_stiffness"),
+                            t.real("nu"), t.real("rho"));
+    d.shell.drilling = t.real("drilling");
+  }
+  d.solid = {t.real("E"), t.real("nu"), t.real("rho")};
+  const double l = t.real("l_fea");
+  const auto& ax = t.reals("semi_axes");
+  const Vec3 axes(ax[0], ax[1], ax[2]);
+  GmshMesh gm;
+  if (d.shape == "gmsh") {
+    std::filesystem::path f = t.string("gmsh_file");
+    if (f.is_relative()) f = case_dir / f;
+    gm = read_gmsh(f);
+    if (d.kind == "solid" && gm.tets.empty())
+      t.fail("gmsh_file", "has no tetrahedra for a solid type");
+    if (d.kind != "solid" && gm.triangles.empty())
+      t.fail("gmsh_file", "has no triangles for a " + d.kind + " type");
+  }
+  auto surface_mesh = [&]() -> SurfaceMesh {
+    if (d.shape == "sphere") return sphere_surface(t.real("radius"), l);
+    if (d.shape == "ellipsoid") return ellipsoid_surface(axes, l);
+    if (d.shape == "rbc") return rbc_surface(t.real("diameter"), l);
+    if (d.shape == "plate")
+      return square_plate(t.real("side"),
+                          std::max(1, static_cast<int>(std::lround(t.real("side") / l))));
+    return gm.surface();
+  };
+  FeTypeOptions opt;
+  opt.mass = solid.string("mass") == "consistent" ? MassKind::Consistent : MassKind::Lumped;
+  opt.newmark = {solid.real("dt"), solid.real("newmark_beta"), solid.real("newmark_gamma")};
+  opt.solver = solid.string("solver") == "dense" ? SolverKind::Dense : SolverKind::Sparse;
+  const auto &z = t.reals("damping_ratios"), &w = t.reals("damping_frequencies");
+  opt.damping = Rayleigh::from_ratios(z[0], w[0], z[1], w[1]);
+  try {
+    if (d.kind == "shell") {
+      SurfaceMesh m = surface_mesh();
+      d.quality = quality(m);
+      d.fe = std::make_shared<FeParticleType>(d.name, FeModel::shell_model(m, d.shell), m.triangles,
+                                              opt);
+    } else if (d.kind == "solid") {
+      VolumeMesh v = d.shape == "sphere"      ? sphere_volume(t.real("radius"), l)
+                     : d.shape == "ellipsoid" ? ellipsoid_volume(axes, l)
+                                              : gm.volume();
+      d.quality = quality(v);
+      d.fe = std::make_shared<FeParticleType>(d.name, FeModel::solid_model(v, d.solid),
+                                              boundary_surface(v).triangles, opt);
+    } else {
+      SurfaceMesh m = surface_mesh();
+      d.quality = quality(m);
+      d.rigid = std::make_shared<RigidParticleType>(
+          RigidParticleType::solid_of(d.name, m, t.real("rho")));
+    }
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    t.fail("name", std::string("cannot be built: ") + e.what());
+  }
+  return d;
+}
+
+namespace {
+
+json quality_json(const MeshQuality& q) {
+  return {{"nodes", q.nodes},
+          {"elements", q.elements},
+          {"mean_edge", q.mean_edge},
+          {"edge_spread", q.edge_spread},
+          {"min_angle_deg", q.min_angle_deg},
+          {"area", q.area},
+          {"volume", q.volume}};
+}
+
+// Modal summary of an FE type; dense below 4000 DOF, else power iteration for omega_max only.
+json modal_json(const FeParticleType& T, const NewmarkParams& p, coupling::Log& log,
+                double* omega_max_out) {
+  json j;
+  double omega_max;
+  if (T.model().dofs() <= 4000) {
+    ModalResult r = modal_analysis(T.K(), T.M(), false);
+    omega_max = r.omega_max;
+    j = {{"rigid_modes", r.rigid_modes},
+         {"omega_min_elastic", r.omega_min_nonzero},
+         {"omega_max", r.omega_max}};
+  } else {
+    omega_max = estimate_omega_max(T.K(), T.M());
+    j = {{"omega_max_estimate", omega_max}};
+  }
+  const double t_min = 2 * M_PI / omega_max;
+  j["t_min"] = t_min;
+  j["recommended_dt"] = 0.1 * t_min;
+  j["dt_over_t_min"] = p.dt / t_min;
+  const double limit = newmark_stability_limit(p.beta, p.gamma, omega_max);
+  if (std::isfinite(limit)) j["dt_stability_limit"] = limit;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "type %s: omega_max %.5g, T_min %.5g, dt/T_min %.4g (paper's rule: < 0.1)",
+                T.name().c_str(), omega_max, t_min, p.dt / t_min);
+  log.info(buf);
+  if (p.dt > limit) {
+    std::snprintf(
+        buf, sizeof buf,
+        "type %s: dt = %.5g exceeds the Newmark stability limit %.5g for beta = %.4g, gamma = %.4g "
+        "(dt/T_min must be <= %.4g); the run will grow without bound: lower solid.dt or use beta = "
+        "0.25",
+        T.name().c_str(), p.dt, limit, p.beta, p.gamma, limit / t_min);
+    log.warn(buf);
+  } else if (p.dt > 0.1 * t_min) {
+    std::snprintf(buf, sizeof buf,
+                  "type %s: dt/T_min = %.3g is above the paper's 0.1 (stable, but the highest "
+                  "modes are not resolved)",
+                  T.name().c_str(), p.dt / t_min);
+    log.info(buf);
+  }
+  if (omega_max_out) *omega_max_out = omega_max;
+  return j;
+}
+
+void add_study(json& metrics, const std::vector<StudyPoint>& pts, const std::string& what) {
+  metrics["study"] = what;
+  metrics["reference"] = pts.front().reference;
+  metrics["value"] = pts.front().value;
+  metrics["relative_error"] = std::abs(pts.front().relative_error());
+  metrics["l_fea"] = pts.front().l_fea;
+  if (pts.size() >= 2) {
+    std::vector<double> h, e;
+    json levels = json::array();
+    for (const auto& p : pts) {
+      h.push_back(p.l_fea);
+      e.push_back(p.relative_error());
+      levels.push_back({{"l_fea", p.l_fea},
+                        {"value", p.value},
+                        {"relative_error", std::abs(p.relative_error())}});
+    }
+    metrics["levels"] = levels;
+    metrics["observed_order"] = observed_order(h, e);
+  }
+}
+
+std::vector<NodalForces> loads(const ParticleSystem& sys, const CaseTable* load, double t) {
+  std::vector<NodalForces> f(static_cast<std::size_t>(sys.size()));
+  if (!load) return f;
+  const double factor = history_factor(load, t), P = load->real("pressure") * factor;
+  const auto& nodes = load->integers("nodal_force_nodes");
+  const auto& nf = load->reals("nodal_force");
+  for (long p = 0; p < sys.size(); ++p) {
+    Eigen::Matrix3Xd r = sys.positions(p);
+    f[p].force.setZero(3, r.cols());
+    if (P != 0)
+      for (const auto& tri : sys.triangles(p)) {
+        Vec3 an = 0.5 * (r.col(tri[1]) - r.col(tri[0])).cross(r.col(tri[2]) - r.col(tri[0]));
+        for (int k = 0; k < 3; ++k) f[p].force.col(tri[k]) += P * an / 3.0;
+      }
+    for (auto n : nodes)
+      if (n >= 0 && n < r.cols()) f[p].force.col(n) += factor * Vec3(nf[0], nf[1], nf[2]);
+  }
+  return f;
+}
+
+coupling::RunResult run_static(coupling::RunContext& ctx, const TypeDescription& d) {
+  const CaseTable& s = ctx.c.table("solid");
+  const CaseTable* load = load_table(ctx.c);
+  coupling::RunResult res;
+  res.steps = 0;
+  const std::string verify = s.string("verify");
+  const CaseTable& t = ctx.c.tables("solid.type").front();
+  std::vector<double> levels{t.real("l_fea")};
+  for (double l : s.reals("refine_l_fea")) levels.push_back(l);
+  const double P = load ? load->real("pressure") : 0.0;
+  if (verify == "shell_inflation" || verify == "plate_bending") {
+    std::vector<StudyPoint> pts;
+    for (double l : levels) {
+      StudyPoint p;
+      if (verify == "shell_inflation")
+        p = shell_inflation(t.real("radius"), l, d.shell, P);
+      else {
+        int n = std::max(2, static_cast<int>(std::lround(t.real("side") / l)));
+        n += n % 2;
+        p = plate_bending(t.real("side"), n, d.shell, P);
+      }
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "%s at l_fea %.4g (%zu nodes): %.6g, reference %.6g, relative error %.3e",
+                    verify.c_str(), p.l_fea, p.mesh.nodes, p.value, p.reference,
+                    p.relative_error());
+      ctx.folder.log().info(buf);
+      pts.push_back(p);
+    }
+    add_study(res.metrics, pts, verify);
+  }
+  // The static solution of the first type as given, written like a transient output step.
+  const FeParticleType& T = *d.fe;
+  std::vector<int> fixed;
+  const std::string sup = s.string("supports");
+  if (sup == "minimal")
+    fixed = minimal_supports(T.model());
+  else if (sup == "simply_supported_edges") {
+    Eigen::AlignedBox3d box;
+    for (const auto& x : T.model().nodes) box.extend(x);
+    const int dpn = T.model().dofs_per_node();
+    for (int i = 0; i < static_cast<int>(T.model().nodes.size()); ++i) {
+      const Vec3& x = T.model().nodes[i];
+      const double tol = 1e-9 * box.diagonal().norm();
+      const bool ex =
+          std::abs(x.x() - box.min().x()) < tol || std::abs(x.x() - box.max().x()) < tol;
+      const bool ey =
+          std::abs(x.y() - box.min().y()) < tol || std::abs(x.y() - box.max().y()) < tol;
+      if (dpn == 6) fixed.insert(fixed.end(), {6 * i, 6 * i + 1, 6 * i + 5});
+      if (ex || ey) fixed.push_back(dpn * i + 2);
+      if (ex && dpn == 6) fixed.push_back(6 * i + 3);
+      if (ey && dpn == 6) fixed.push_back(6 * i + 4);
+    }
+    std::sort(fixed.begin(), fixed.end());
+    fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
+  }
+  ParticleSystem sys(1, T.stepper().params().dt);
+  sys.add_particle(sys.add_type(d.fe), {});
+  std::vector<NodalForces> f = loads(sys, load, 0.0);
+  Eigen::VectorXd F = Eigen::VectorXd::Zero(T.model().dofs());
+  const int dpn = T.model().dofs_per_node();
+  for (long i = 0; i < f[0].force.cols(); ++i) F.segment<3>(dpn * i) = f[0].force.col(i);
+  StaticResult r = solve_static(T.K(), F, fixed);
+  if (!r.ok())
+    s.fail("supports", "leave the static problem singular (" + r.message +
+                           "); use \"minimal\" for a free body");
+  sys.set_body_state(0, r.x, Eigen::VectorXd::Zero(r.x.size()));
+  double umax = 0;
+  for (long i = 0; i < f[0].force.cols(); ++i)
+    umax = std::max(umax, r.x.segment<3>(dpn * i).norm());
+  res.metrics["max_displacement"] = umax;
+  res.metrics["strain_energy"] = 0.5 * r.x.dot(T.K() * r.x);
+  res.metrics["mesh"] = quality_json(d.quality);
+  SurfaceWriter(ctx.folder.dir()).write(sys, 0, f);
+  return res;
+}
+
+coupling::RunResult run_modal(coupling::RunContext& ctx,
+                              const std::vector<TypeDescription>& types) {
+  const CaseTable& s = ctx.c.table("solid");
+  coupling::RunResult res;
+  res.steps = 0;
+  NewmarkParams p{s.real("dt"), s.real("newmark_beta"), s.real("newmark_gamma")};
+  for (const auto& d : types) {
+    if (!d.fe) continue;
+    json j = modal_json(*d.fe, p, ctx.folder.log(), nullptr);
+    j["mesh"] = quality_json(d.quality);
+    res.metrics["types"][d.name] = j;
+  }
+  if (s.string("verify") == "shell_breathing") {
+    const CaseTable& t = ctx.c.tables("solid.type").front();
+    std::vector<double> levels{t.real("l_fea")};
+    for (double l : s.reals("refine_l_fea")) levels.push_back(l);
+    std::vector<StudyPoint> modal, transient;
+    for (std::size_t k = 0; k < levels.size(); ++k) {
+      BreathingResult b = shell_breathing(t.real("radius"), levels[k], types.front().shell,
+                                          s.real("breathing_steps_per_period"),
+                                          s.real("breathing_periods"), k == 0);
+      char buf[240];
+      std::snprintf(buf, sizeof buf,
+                    "breathing at l_fea %.4g: modal period %.6g, transient %.6g, reference %.6g",
+                    b.modal.l_fea, b.modal.value, b.transient.value, b.modal.reference);
+      ctx.folder.log().info(buf);
+      modal.push_back(b.modal);
+      if (k == 0) transient.push_back(b.transient);
+    }
+    add_study(res.metrics, modal, "shell_breathing");
+    res.metrics["period_modal"] = modal.front().value;
+    res.metrics["period_transient"] = transient.front().value;
+    res.metrics["relative_error_modal"] = std::abs(modal.front().relative_error());
+    res.metrics["relative_error_transient"] = std::abs(transient.front().relative_error());
+    res.metrics["relative_error"] = std::max(std::abs(modal.front().relative_error()),
+                                             std::abs(transient.front().relative_error()));
+  }
+  return res;
+}
+
+coupling::RunResult run_transient(coupling::RunContext& ctx,
+                                  const std::vector<TypeDescription>& types) {
+  const CaseTable& s = ctx.c.table("solid");
+  const CaseTable* load = load_table(ctx.c);
+  int threads = static_cast<int>(s.integer("threads"));
+  if (threads == 0) threads = omp_get_max_threads();
+  ParticleSystem sys(threads, s.real("dt"));
+  std::map<std::string, int> ids;
+  NewmarkParams p{s.real("dt"), s.real("newmark_beta"), s.real("newmark_gamma")};
+  coupling::RunResult res;
+  for (const auto& d : types) {
+    ids[d.name] = d.fe ? sys.add_type(d.fe) : sys.add_type(*d.rigid);
+    json j = {{"mesh", quality_json(d.quality)}};
+    if (d.fe) j["modal"] = modal_json(*d.fe, p, ctx.folder.log(), nullptr);
+    res.metrics["types"][d.name] = j;
+  }
+  for (const auto& pt : ctx.c.tables("solid.particle")) {
+    auto v3 = [&](const char* k) {
+      const auto& a = pt.reals(k);
+      return Vec3(a[0], a[1], a[2]);
+    };
+    sys.add_particle(ids.at(pt.string("type")),
+                     {v3("position"), v3("rotation"), v3("velocity"), v3("angular_velocity")});
+  }
+  const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
+  SurfaceWriter writer(ctx.folder.dir());
+  std::vector<NodalForces> f = loads(sys, load, 0.0);
+  writer.write(sys, 0, f);
+  ParticleSystem last_good = sys;
+  long step = 0;
+  for (; step < ctx.steps && !ctx.interrupted; ++step) {
+    f = loads(sys, load, sys.time());
+    sys.step(f);
+    for (long q = 0; q < sys.size(); ++q) {
+      const double e = sys.strain_energy(q) + sys.kinetic_energy(q);
+      const Pose pose = sys.pose(q);
+      if (!std::isfinite(e) || !pose.centre.allFinite()) {
+        writer.write(last_good, step, f);
+        throw coupling::NumericalInstability(
+            "non-finite energy", step + 1, "particle " + std::to_string(q),
+            "the solid state is no longer finite; last good state written for step " +
+                std::to_string(step) + " (lower solid.dt, or use newmark_beta = 0.25)");
+      }
+      const Eigen::VectorXd x = sys.body_displacement(q);
+      const double size = sys.fe_type(q) ? sys.fe_type(q)->frame_fit().rms_radius() : 1.0;
+      if (x.size() && x.cwiseAbs().maxCoeff() > 0.5 * size) {
+        writer.write(last_good, step, f);
+        throw coupling::NumericalInstability(
+            "deformation too large", step + 1, "particle " + std::to_string(q),
+            "a body-frame displacement exceeds half the particle's size: the small-deformation "
+            "model of section 2.2 "
+            "no longer holds (or the integration is unstable); last good state written");
+      }
+    }
+    last_good = sys;
+    ctx.status.update(step + 1);
+    if (interval > 0 && (step + 1) % interval == 0) writer.write(sys, step + 1, f);
+  }
+  if (interval == 0 || step % interval != 0) writer.write(sys, step, f);
+  res.steps = step;
+  res.status = ctx.interrupted ? "interrupted" : "ok";
+  res.metrics["time"] = sys.time();
+  json parts = json::array();
+  for (long q = 0; q < sys.size(); ++q) {
+    Pose pose = sys.pose(q);
+    Vec3 P = sys.linear_momentum(q), L = sys.angular_momentum(q);
+    parts.push_back({{"centre", {pose.centre.x(), pose.centre.y(), pose.centre.z()}},
+                     {"kinetic_energy", sys.kinetic_energy(q)},
+                     {"strain_energy", sys.strain_energy(q)},
+                     {"linear_momentum", {P.x(), P.y(), P.z()}},
+                     {"angular_momentum", {L.x(), L.y(), L.z()}}});
+  }
+  res.metrics["particles"] = parts;
+  return res;
+}
+
+}  // namespace
+
+coupling::RunResult run_solid(coupling::RunContext& ctx) {
+  const CaseTable& s = ctx.c.table("solid");
+  if (!ctx.options.channel.empty() || ctx.options.replay || ctx.options.restart)
+    throw std::runtime_error(
+        "lbfea-solid runs standalone only so far (prescribed loads); coupled mode (--channel, "
+        "--replay, "
+        "--restart) comes with the coupling issue");
+  const std::filesystem::path dir = ctx.c.path().parent_path();
+  std::vector<TypeDescription> types;
+  for (const auto& t : ctx.c.tables("solid.type")) {
+    types.push_back(build_type(t, s, dir));
+    ctx.folder.log().info("type " + types.back().name + " (" + types.back().kind + ", " +
+                          types.back().shape + "): " + describe(types.back().quality));
+    if (types.back().kind == "shell")
+      ctx.folder.log().info("type " + types.back().name +
+                            ": shell E = " + std::to_string(types.back().shell.material.E) +
+                            ", thickness = " + std::to_string(types.back().shell.thickness));
+  }
+  const std::string analysis = s.string("analysis");
+  if (analysis == "static") return run_static(ctx, types.front());
+  if (analysis == "modal") return run_modal(ctx, types);
+  return run_transient(ctx, types);
+}
+
+}  // namespace lbfea::solid

@@ -1,0 +1,45 @@
+// The [solid] part of a case file and the standalone run of lbfea-solid (no fluid): its schema,
+// the cross-key checks, building particle types and particles from the case, and the run body
+// for the three analyses (solid.analysis):
+//   transient  Newmark in time under prescribed loads ([solid.load]: uniform pressure, nodal
+//              forces, both scaled by a piecewise-linear time history), surfaces to HDF5/XDMF;
+//   static     K x = F with supports (solid.supports), for verifying elements;
+//   modal      frequencies of each particle type: six rigid zeros, lowest and highest elastic
+//              frequency, recommended dt (< 0.1 T_min, the paper's rule).
+// solid.verify names a verification study (studies.hpp) whose reference, relative_error and,
+// with solid.refine_l_fea, observed_order go to summary.json's metrics.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "coupling_protocol/case/case_file.hpp"
+#include "coupling_protocol/run/run.hpp"
+#include "solid_fea/particle/particle_system.hpp"
+
+namespace lbfea::solid {
+
+/// Adds [solid], [[solid.type]], [[solid.particle]], [solid.load] to `schema`.
+void add_solid_sections(coupling::Schema& schema);
+coupling::Schema solid_schema();  ///< common sections + solid, with fluid and coupling foreign
+void check_solid_case(const coupling::Case& c);
+
+/// A particle type as the case describes it.
+struct TypeDescription {
+  std::string name, kind, shape;
+  std::shared_ptr<const FeParticleType> fe;  ///< kind shell or solid
+  std::shared_ptr<RigidParticleType> rigid;  ///< kind rigid
+  MeshQuality quality;
+  ShellSection shell;
+  Elastic solid;
+};
+
+TypeDescription build_type(const coupling::CaseTable& t, const coupling::CaseTable& solid,
+                           const std::filesystem::path& case_dir);
+
+coupling::RunResult run_solid(coupling::RunContext& ctx);
+
+}  // namespace lbfea::solid

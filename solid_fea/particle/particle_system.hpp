@@ -1,0 +1,182 @@
+// All particles of a scene and their time stepping (paper section 2.2). The interface the fluid
+// coupling uses (section 2.4): per particle, the surface triangles (fixed topology), node
+// positions and velocities in the lab frame, and nodal forces in the lab frame for each step.
+//
+// Two kinds of particle type:
+//  * FeParticleType: a finite-element particle (shell or tetrahedra). K, M, C and the Newmark
+//    operator K' (factorised once) are shared by every particle of the type; all its particles are
+//    advanced together (one block solve, columns = particles), split across threads in fixed
+//    column ranges of at least 8 particles (static schedule: results do not depend on the thread
+//    count). Each particle
+//    carries a body frame (body_frame.hpp): forces are rotated in, positions and velocities out.
+//
+// Rigid motion and deformation of an FE particle are split so that rigid motion of any size is
+// exact and only the small deformation goes through the linear FE equations:
+//  * the particle stores its total linear momentum P and angular momentum L about the centre of
+//    mass (lab frame); they change only by the net force and torque of the loads, so a free
+//    particle keeps both exactly;
+//  * the frame moves with V = (P - R sum m_i v_i) / m and turns with the body angular velocity
+//    W = J_def^{-1} (R^T L - sum m_i p_i x v_i) (J_def: inertia of the deformed nodes p_i,
+//    v_i: deformation velocities); R is advanced by a midpoint rotation update;
+//  * the deformation x (body frame) obeys (2.7) in the rotating frame: Newmark with the loads
+//    R^T f_i minus the frame's inertial forces m_i (A + dW/dt x p_i + W x (W x p_i) + 2 W x v_i);
+//  * after the step the mean displacement and mean angular displacement left in x (section 2.2)
+//    are moved into the frame, and the mean (angular) velocity left in v into the rigid part.
+// Fictitious loads use the lumped node masses (exact for lumped mass; for consistent mass an
+// approximation of the same order as the deformation).
+//  * RigidParticleType: 6 degrees of freedom (no FE matrices), for scenes that need rigid bodies.
+// Time step: the Newmark dt of the FE types; rigid particles use the same dt (symplectic Euler on
+// momentum and angular momentum, exact rotation update).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "solid_fea/assembly/model.hpp"
+#include "solid_fea/integrate/newmark.hpp"
+#include "solid_fea/particle/body_frame.hpp"
+
+namespace lbfea::solid {
+
+struct FeTypeOptions {
+  MassKind mass = MassKind::Lumped;
+  Rayleigh damping;
+  NewmarkParams newmark;
+  SolverKind solver = SolverKind::Sparse;
+};
+
+class FeParticleType {
+ public:
+  /// `model` in any placement: it is moved so its centre of mass is the origin.
+  /// `surface`: triangles on the model's node numbering (a shell's own elements, or a tet
+  /// mesh's boundary).
+  FeParticleType(std::string name, FeModel model, std::vector<std::array<int, 3>> surface,
+                 FeTypeOptions options);
+
+  const std::string& name() const { return name_; }
+  const FeModel& model() const { return model_; }
+  const std::vector<std::array<int, 3>>& surface() const { return surface_; }
+  const SparseMatrix& K() const { return K_; }
+  const SparseMatrix& M() const { return M_; }
+  const NewmarkStepper& stepper() const { return *stepper_; }
+  const FrameFit& frame_fit() const { return fit_; }
+  const FeTypeOptions& options() const { return options_; }
+  Vec3 reference_offset() const { return offset_; }  ///< centre of mass of the model as given
+
+ private:
+  std::string name_;
+  FeModel model_;
+  std::vector<std::array<int, 3>> surface_;
+  FeTypeOptions options_;
+  SparseMatrix K_, M_;
+  std::unique_ptr<NewmarkStepper> stepper_;
+  FrameFit fit_;
+  Vec3 offset_ = Vec3::Zero();
+};
+
+struct RigidParticleType {
+  std::string name;
+  SurfaceMesh surface;  ///< centre of mass at the origin
+  double mass = 1;
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Identity();  ///< about the centre of mass, body axes
+  /// Uniform solid of density rho enclosed by a closed, outward surface.
+  static RigidParticleType solid_of(std::string name, SurfaceMesh surface, double rho);
+};
+
+struct ParticleInit {
+  Vec3 position = Vec3::Zero();  ///< centre of mass
+  Vec3 rotation = Vec3::Zero();  ///< rotation vector (rad) of the body axes
+  Vec3 velocity = Vec3::Zero();
+  Vec3 angular_velocity = Vec3::Zero();
+};
+
+/// Lab-frame loads on one particle's nodes (all model nodes); empty matrices mean no load.
+struct NodalForces {
+  Eigen::Matrix3Xd force;
+  Eigen::Matrix3Xd moment;  ///< shells only (rotational DOFs)
+};
+
+class ParticleSystem {
+ public:
+  /// `dt`: the time step; 0 takes the Newmark dt of the first FE type added. Every FE type must
+  /// use the system's dt (its K' is factorised for it).
+  explicit ParticleSystem(int threads = 1, double dt = 0)
+      : threads_(threads < 1 ? 1 : threads), dt_(dt) {}
+
+  int add_type(std::shared_ptr<const FeParticleType> type);
+  int add_type(RigidParticleType type);
+  int add_particle(int type, const ParticleInit& init);
+
+  /// One time step under the given loads (one entry per particle, or an empty vector: no loads).
+  void step(const std::vector<NodalForces>& forces);
+
+  long size() const { return static_cast<long>(particles_.size()); }
+  double dt() const;
+  double time() const { return time_; }
+  int threads() const { return threads_; }
+
+  // Per particle, lab frame.
+  const std::vector<std::array<int, 3>>& triangles(long p) const;
+  long node_count(long p) const;
+  Eigen::Matrix3Xd positions(long p) const;
+  Eigen::Matrix3Xd velocities(long p) const;
+  Pose pose(long p) const;
+  Vec3 linear_momentum(long p) const;
+  Vec3 angular_momentum(long p) const;  ///< about the lab origin
+  double kinetic_energy(long p) const;
+  double strain_energy(long p) const;  ///< x' K x / 2 in the body frame (0 for rigid)
+  const FeParticleType* fe_type(long p) const;
+
+  /// Body-frame state of an FE particle (DOF layout of its model), for studies and tests.
+  Eigen::VectorXd body_displacement(long p) const;
+  void set_body_state(long p, const Eigen::VectorXd& x, const Eigen::VectorXd& v);
+
+ private:
+  struct Rigid {
+    Vec3 momentum = Vec3::Zero();          ///< total linear momentum (lab)
+    Vec3 angular_momentum = Vec3::Zero();  ///< total, about the centre of mass (lab)
+  };
+  struct FeGroup {
+    std::shared_ptr<const FeParticleType> type;
+    StateBlocks state;
+    RowBlock force;
+    std::vector<Pose> poses;
+    std::vector<Rigid> rigid;
+    bool accelerations_ready = false;
+  };
+  struct FrameMotion {
+    Vec3 velocity_body, omega_body;  ///< frame velocity and angular velocity, body axes
+  };
+  FrameMotion frame_motion(const FeGroup& g, long column, const Eigen::Matrix3d& R) const;
+  Eigen::VectorXd body_velocity_field(long p) const;
+  struct RigidGroup {
+    RigidParticleType type;
+    std::vector<Pose> poses;
+    std::vector<Vec3> velocity, angular_momentum;
+  };
+  struct Slot {
+    bool fe = true;
+    int group = 0;
+    long column = 0;
+  };
+  void step_fe(FeGroup& g, const std::vector<NodalForces>& forces, const std::vector<long>& ids);
+  void step_rigid(RigidGroup& g, const std::vector<NodalForces>& forces,
+                  const std::vector<long>& ids);
+  Vec3 angular_velocity(const RigidGroup& g, long column) const;
+
+  int threads_;
+  double dt_ = 0;
+  double time_ = 0;
+  std::vector<FeGroup> fe_;
+  std::vector<RigidGroup> rigid_;
+  std::vector<int> type_group_;  // type id -> group index (FE: >= 0, rigid: -1 - index)
+  std::vector<Slot> particles_;
+  std::vector<std::vector<long>> fe_ids_, rigid_ids_;  // particle ids per group, by column
+  std::vector<NewmarkWorkspace> work_;
+};
+
+}  // namespace lbfea::solid

@@ -1,0 +1,257 @@
+// Moving particle boundaries in the fluid (paper sections 2.1, 2.3-2.4): momentum exchange,
+// mass bookkeeping of solid particles that move, membranes with fluid on both sides, and the
+// spreading of link forces to surface nodes. Small periodic boxes, a few hundred steps each.
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "fluid_lbm/lattice/d3q19.hpp"
+#include "fluid_lbm/particle/icosphere.hpp"
+#include "fluid_lbm/particle/particle_boundary.hpp"
+#include "fluid_lbm/particle/prescribed_particle.hpp"
+
+using namespace lbfea::fluid;
+
+namespace {
+
+FluidParams periodic_box(int n, double tau, std::array<double, 3> g = {0.0, 0.0, 0.0}) {
+  FluidParams p;
+  p.grid = Grid(n, n, n);
+  p.tau = tau;
+  p.body_force = g;
+  return p;
+}
+
+/// A surface whose nodes do not move but carry velocities: a sphere spinning in place at omega,
+/// so the links stay fixed while u_b is not zero.
+struct Spinning {
+  TriangleMesh mesh;
+  std::vector<double> vel;
+  Spinning(int level, double r, std::array<double, 3> c, std::array<double, 3> w) : mesh(icosphere(level, r, c)) {
+    for (std::size_t j = 0; j < mesh.node_count(); ++j) {
+      const double x[3] = {mesh.xyz[3 * j] - c[0], mesh.xyz[3 * j + 1] - c[1], mesh.xyz[3 * j + 2] - c[2]};
+      vel.push_back(w[1] * x[2] - w[2] * x[1]);
+      vel.push_back(w[2] * x[0] - w[0] * x[2]);
+      vel.push_back(w[0] * x[1] - w[1] * x[0]);
+    }
+  }
+  SurfaceState state() const { return {mesh.xyz, vel, mesh.triangles}; }
+};
+
+std::array<double, 3> sum_force(const ParticleBoundary& b, const FluidSolver& s, std::size_t p) {
+  return b.load(s, p, {0.0, 0.0, 0.0}).force;
+}
+
+}  // namespace
+
+TEST(ParticleBoundary, LinkForcesEqualTheMomentumTheFluidLoses) {
+  // Guards (2.13)'s momentum exchange and its sign: each step the fluid's momentum changes by the
+  // body force on its nodes minus the force it puts on the particle, to round-off (the identity is
+  // exact for link bounce-back; the spinning surface makes the u_b term of (2.14) count).
+  const std::array<double, 3> g{2e-6, -1e-6, 5e-7};
+  auto solver = FluidSolver::create(periodic_box(16, 0.9, g), Precision::Double);
+  Spinning sphere(3, 4.3, {8.2, 7.9, 8.4}, {0.0, 0.0, 0.004});
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Solid}});
+  boundary.update(*solver, {sphere.state()});
+  solver->initialize([](int, int, int) { return NodeState{1.0, {0.01, 0.0, -0.005}}; });
+  const double fluid_nodes = 16.0 * 16 * 16 - double(boundary.enclosed(0).size());
+  Diagnostics before = solver->diagnose();
+  double worst = 0.0;
+  for (int step = 0; step < 200; ++step) {
+    solver->advance(1);
+    const Diagnostics after = solver->diagnose();
+    const auto F = sum_force(boundary, *solver, 0);
+    for (int a = 0; a < 3; ++a) {
+      const double residual = after.momentum[a] - before.momentum[a] - (fluid_nodes * g[a] - F[a]);
+      worst = std::max(worst, std::abs(residual));
+    }
+    before = after;
+  }
+  // Round-off: ~4000 fluid nodes of momentum ~1e-2 summed in double (~1e-14 each).
+  EXPECT_LT(worst, 1e-12);
+  // And the particle does feel the flow (the test is not vacuous).
+  EXPECT_GT(std::abs(sum_force(boundary, *solver, 0)[0]), 1e-4);
+}
+
+TEST(ParticleBoundary, MovingSolidSphereMassChangesOnlyByRefillAndCover) {
+  // Guards the ALD bookkeeping: as a solid sphere translates, the fluid's mass changes exactly by
+  // the mass of refilled nodes minus that of covered ones (the (2.14) terms of a translating closed
+  // surface cancel line by line), and both are reported. Round-off tolerance.
+  auto solver = FluidSolver::create(periodic_box(16, 0.8), Precision::Double);
+  PrescribedParticle sphere(icosphere(2, 3.7, {8.0, 8.0, 8.0}), {8.0, 8.0, 8.0}, {0.02, 0.013, -0.007}, {0, 0, 0});
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Solid}});
+  boundary.update(*solver, {sphere.at(0.0)});
+  solver->initialize([](int, int, int) { return NodeState{}; });
+  const double m0 = solver->diagnose().mass;
+  std::int64_t covered = 0, uncovered = 0;
+  for (int t = 0; t < 150; ++t) {
+    if (t > 0) {
+      const BoundaryUpdate u = boundary.update(*solver, {sphere.at(double(t))});
+      covered += u.covered;
+      uncovered += u.uncovered;
+      EXPECT_EQ(u.unmatched, 0);
+    }
+    solver->advance(1);
+  }
+  EXPECT_GT(covered, 20);  // the sphere moved ~3.7 spacings: nodes were covered and uncovered
+  EXPECT_GT(uncovered, 20);
+  const double m1 = solver->diagnose().mass;
+  EXPECT_NEAR(m1 - m0, boundary.mass_added() - boundary.mass_removed(), 1e-10 * m0);
+  // Refill density is the neighbours' mean, near 1 in this slow flow: the two nearly balance.
+  EXPECT_NEAR(boundary.mass_added() / double(uncovered), 1.0, 0.01);
+}
+
+TEST(ParticleBoundary, SurfaceThroughLatticeNodesStillConservesMass) {
+  // Guards link consistency at degenerate positions: a sphere of integer radius centred on a node
+  // has mesh vertices exactly on lattice nodes (the icosphere has vertices on the axes), where the
+  // cast sees a link from one end (q = 1) but not from the other (q = 0). A link kept from one end
+  // only would both bounce back and stream its population: mass would not be conserved. Solid and
+  // membrane, body-force-driven flow, round-off tolerance.
+  for (ParticleKind kind : {ParticleKind::Solid, ParticleKind::Membrane}) {
+    auto solver = FluidSolver::create(periodic_box(16, 1.0, {1e-5, 0.0, 0.0}), Precision::Double);
+    const std::array<double, 3> c{8.5, 8.5, 8.5};  // a node
+    PrescribedParticle sphere(icosphere(3, 4.0, c), c, {0, 0, 0}, {0, 0, 0});
+    ParticleBoundary boundary(solver->params(), {ParticleSpec{kind}});
+    boundary.update(*solver, {sphere.at(0.0)});
+    solver->initialize([](int, int, int) { return NodeState{}; });
+    const double m0 = solver->diagnose().mass;
+    solver->advance(300);
+    EXPECT_NEAR(solver->diagnose().mass, m0, 1e-11 * m0) << (kind == ParticleKind::Solid ? "solid" : "membrane");
+  }
+}
+
+TEST(ParticleBoundary, MembraneKeepsARaisedInteriorDensityAtRest) {
+  // Guards that a membrane separates two fluids: interior denser (paper 3.1's inflation) and more
+  // viscous (tau 2 inside, 0.8 outside), membrane held fixed, everything at rest. Both sides
+  // bounce back from their own side, so the two uniform states stay as they are: no currents, and
+  // the densities do not mix (round-off). A leak through any link would start a flow at once.
+  auto solver = FluidSolver::create(periodic_box(18, 0.8), Precision::Double);
+  const std::array<double, 3> c{9.1, 8.8, 9.3};
+  TriangleMesh mesh = icosphere(3, 5.2, c);
+  std::vector<double> vel(mesh.xyz.size(), 0.0);
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane, 2.0}});
+  boundary.update(*solver, {SurfaceState{mesh.xyz, vel, mesh.triangles}});
+  std::vector<std::uint8_t> in(18 * 18 * 18, 0);
+  for (auto k : boundary.enclosed(0)) in[std::size_t(k)] = 1;
+  solver->initialize([&](int x, int y, int z) {
+    return NodeState{in[std::size_t(x + 18 * (y + 18 * z))] ? 1.01 : 1.0, {0, 0, 0}};
+  });
+  solver->advance(300);
+  std::vector<double> rho, u;
+  solver->macroscopic(rho, u);
+  double umax = 0.0, drho = 0.0;
+  for (std::size_t k = 0; k < rho.size(); ++k) {
+    for (int a = 0; a < 3; ++a) umax = std::max(umax, std::abs(u[3 * k + a]));
+    drho = std::max(drho, std::abs(rho[k] - (in[k] ? 1.01 : 1.0)));
+  }
+  EXPECT_LT(umax, 1e-14);
+  EXPECT_LT(drho, 1e-14);
+}
+
+TEST(ParticleBoundary, MembraneInsideFlagsFollowTheSphere) {
+  // Guards the inside/outside flags of a moving membrane: after moving, every node well inside the
+  // sphere (closer to the centre than the mesh's inscribed radius) is flagged, none outside its
+  // circumscribed radius is, and the count is within the shell between the two.
+  auto solver = FluidSolver::create(periodic_box(20, 0.8), Precision::Double);
+  const double R = 6.0;
+  PrescribedParticle sphere(icosphere(3, R, {10.0, 10.0, 10.0}), {10.0, 10.0, 10.0}, {0.05, 0.0, 0.03}, {0, 0, 0.01});
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane, 1.5}});
+  boundary.update(*solver, {sphere.at(0.0)});
+  solver->initialize([](int, int, int) { return NodeState{}; });
+  for (int t = 1; t <= 40; ++t) {
+    boundary.update(*solver, {sphere.at(double(t))});
+    solver->advance(1);
+  }
+  const auto c = sphere.centre(40.0);
+  // Level 3 icosphere: the flattest facet's centre lies at R cos(theta), theta < 0.1 rad.
+  const double inscribed = R * std::cos(0.1);
+  std::vector<std::uint8_t> in(20 * 20 * 20, 0);
+  for (auto k : boundary.enclosed(0)) in[std::size_t(k)] = 1;
+  std::int64_t wrong = 0;
+  for (int z = 0; z < 20; ++z)
+    for (int y = 0; y < 20; ++y)
+      for (int x = 0; x < 20; ++x) {
+        const double d = std::sqrt(std::pow(x + 0.5 - c[0], 2) + std::pow(y + 0.5 - c[1], 2) + std::pow(z + 0.5 - c[2], 2));
+        const bool flagged = in[std::size_t(x + 20 * (y + 20 * z))] != 0;
+        if ((d < inscribed && !flagged) || (d > R && flagged)) ++wrong;
+      }
+  EXPECT_EQ(wrong, 0);
+  const double n = double(boundary.enclosed(0).size());
+  EXPECT_GT(n, 4.0 / 3.0 * std::numbers::pi * std::pow(inscribed - 0.9, 3));
+  EXPECT_LT(n, 4.0 / 3.0 * std::numbers::pi * std::pow(R + 0.9, 3));
+}
+
+namespace {
+
+/// Net force and outward normal force (summed over links at their crossing points) on a fixed
+/// membrane sphere with rho_in inside and 1 outside, after one step from rest.
+std::pair<std::array<double, 3>, double> pressure_load(double rho_in) {
+  auto solver = FluidSolver::create(periodic_box(24, 0.8), Precision::Double);
+  const std::array<double, 3> c{12.3, 11.8, 12.1};
+  TriangleMesh mesh = icosphere(3, 8.0, c);
+  std::vector<double> vel(mesh.xyz.size(), 0.0);
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane}});
+  const SurfaceState s{mesh.xyz, vel, mesh.triangles};
+  boundary.update(*solver, {s});
+  std::vector<std::uint8_t> in(24 * 24 * 24, 0);
+  for (auto k : boundary.enclosed(0)) in[std::size_t(k)] = 1;
+  solver->initialize([&](int x, int y, int z) { return NodeState{in[std::size_t(x + 24 * (y + 24 * z))] ? rho_in : 1.0, {}}; });
+  solver->advance(1);
+  const std::vector<double>& m = solver->link_momentum();
+  const auto cuts = boundary.cuts(0);
+  double radial = 0.0;
+  for (std::size_t k = 0; k < cuts.size(); ++k) {
+    const LinkCut& cut = cuts[k];
+    const auto& e = d3q19::c[cut.dir];
+    const int x = int(cut.node % 24), y = int(cut.node / 24 % 24), z = int(cut.node / 576);
+    const double r[3] = {x + 0.5 + cut.q * e[0] - c[0], y + 0.5 + cut.q * e[1] - c[1], z + 0.5 + cut.q * e[2] - c[2]};
+    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    radial += m[k] * (e[0] * r[0] + e[1] * r[1] + e[2] * r[2]) / len;
+  }
+  return {boundary.load(*solver, 0, c).force, radial};
+}
+
+}  // namespace
+
+TEST(ParticleBoundary, InteriorPressureGivesNoNetForceAndPushesOutwardByPressureTimesArea) {
+  // Guards the link forces of a membrane under a pressure jump (paper 3.1's inflation, membrane
+  // held fixed, R = 8). (a) The net force of a uniform pressure on a closed surface is zero, to
+  // round-off: links pair up along every lattice line. (b) The outward force the jump adds is
+  // Delta p x area, Delta p = c_s^2 (rho_in - 1): the links of each direction sample the sphere at
+  // the lattice's line density; over R = 8 that sampling is good to ~1 % (tolerance 2 %).
+  // (c) Equal densities on both sides push nothing outward (the reference pressure is left out of
+  // the link force; with it, the few unpaired links grazing the sphere would push ~6e-4 p0 x area).
+  const double rho_in = 1.003, area = 4.0 * std::numbers::pi * 64.0;
+  const auto [force, radial] = pressure_load(rho_in);
+  const auto [force0, radial0] = pressure_load(1.0);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(force[a], 0.0, 1e-12);
+  const double dp = (rho_in - 1.0) / 3.0;
+  EXPECT_NEAR((radial - radial0) / (dp * area), 1.0, 0.02);
+  EXPECT_EQ(radial0, 0.0);
+  std::printf("membrane pressure: outward force / (Delta p x 4 pi R^2) = %.4f\n", radial / (dp * area));
+}
+
+TEST(ParticleBoundary, SpreadingToNodesKeepsTheTotalForce) {
+  // Guards section 2.4's transfer: linear (barycentric) and Gaussian (2.15) weights are normalised
+  // per link, so the nodal forces add up to the particle's force (round-off), and a Gaussian
+  // narrower than the mesh puts each link's force on the triangle's nearest nodes.
+  auto solver = FluidSolver::create(periodic_box(16, 0.9, {1e-5, 0, 0}), Precision::Double);
+  PrescribedParticle sphere(icosphere(2, 4.5, {8, 8, 8}), {8, 8, 8}, {0, 0, 0}, {0, 0, 0});
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Solid}});
+  const SurfaceState s = sphere.at(0.0);
+  boundary.update(*solver, {s});
+  solver->initialize([](int, int, int) { return NodeState{}; });
+  solver->advance(50);
+  const auto F = boundary.load(*solver, 0, {8, 8, 8}).force;
+  for (Spreading how : {Spreading::Linear, Spreading::Gaussian}) {
+    std::vector<double> f;
+    boundary.nodal_forces(*solver, 0, s, how, 1.0, f);
+    double sum[3] = {0, 0, 0};
+    for (std::size_t j = 0; j < f.size() / 3; ++j)
+      for (int a = 0; a < 3; ++a) sum[a] += f[3 * j + a];
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(sum[a], F[a], 1e-13 + 1e-12 * std::abs(F[0]));
+  }
+  EXPECT_GT(F[0], 0.0);  // the fluid drags the sphere along the body force
+}

@@ -1,0 +1,12 @@
+# Tests of lbfea::solid: unit (elements, meshes, Gmsh reader, integrator, body frame), validation
+# (analytic shell, plate and breathing results at small sizes), integration (lbfea-solid on cases).
+lbfea_add_test(solid_unit_tests
+  SOURCES test_elements.cpp test_mesh.cpp test_dynamics.cpp test_solver.cpp test_surface_diagnostics.cpp
+  LIBS lbfea::solid LABELS unit TIMEOUT 120)
+lbfea_add_test(solid_validation_tests
+  SOURCES test_validation.cpp
+  LIBS lbfea::solid LABELS validation TIMEOUT 300)
+lbfea_add_test(solid_integration_tests
+  SOURCES test_integration.cpp
+  LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
+add_dependencies(solid_integration_tests lbfea-solid)

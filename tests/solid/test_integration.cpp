@@ -1,0 +1,162 @@
+// Integration tests: lbfea-solid started as a user would, on the verification cases and on
+// deliberately bad or unstable input; checks exit status, summary.json and the output files.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kSource = LBFEA_SOURCE_DIR;
+const fs::path kSolid = fs::path(LBFEA_BINARY_DIR) / "bin" / "lbfea-solid";
+
+fs::path fresh_dir(const std::string& name) {
+  fs::path d =
+      fs::temp_directory_path() / ("lbfea-solid-test-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+// Runs lbfea-solid; returns the exit status, stderr in `err`.
+int run(const std::string& args, std::string* err = nullptr) {
+  fs::path log = fresh_dir("stderr").string() + ".txt";
+  int rc = std::system((kSolid.string() + " --quiet " + args + " 2> " + log.string()).c_str());
+  if (err) {
+    std::ifstream f(log);
+    err->assign(std::istreambuf_iterator<char>(f), {});
+  }
+  fs::remove(log);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+nlohmann::json summary(const fs::path& out) {
+  std::ifstream f(out / "summary.json");
+  return nlohmann::json::parse(f);
+}
+
+void write(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+}
+
+}  // namespace
+
+// Guards: the static inflation case runs to status ok and meets the 1 % at l_FEA <= 2
+// with an observed order near 2 (flat facets: O(h^2); accepted [1.6, 2.4]).
+TEST(SolidCases, ShellInflationStatic) {
+  fs::path out = fresh_dir("inflation");
+  ASSERT_EQ(
+      run((kSource / "cases/shell_inflation_static.toml").string() + " --out " + out.string()), 0);
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["metrics"]["relative_error"].get<double>(), 0.01);
+  EXPECT_LE(s["metrics"]["l_fea"].get<double>(), 2.0);
+  EXPECT_GT(s["metrics"]["observed_order"].get<double>(), 1.6);
+  EXPECT_LT(s["metrics"]["observed_order"].get<double>(), 2.4);
+  EXPECT_TRUE(fs::exists(out / "surfaces.xmf"));
+  EXPECT_TRUE(fs::exists(out / "surfaces_00000000.h5"));
+  fs::remove_all(out);
+}
+
+// Guards: the plate case meets 2 % of Kirchhoff theory and converges (order accepted [1.6, 2.6]).
+TEST(SolidCases, PlateBending) {
+  fs::path out = fresh_dir("plate");
+  ASSERT_EQ(run((kSource / "cases/plate_bending.toml").string() + " --out " + out.string()), 0);
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["metrics"]["relative_error"].get<double>(), 0.02);
+  EXPECT_GT(s["metrics"]["observed_order"].get<double>(), 1.6);
+  EXPECT_LT(s["metrics"]["observed_order"].get<double>(), 2.6);
+  fs::remove_all(out);
+}
+
+// Guards: the breathing case (a copy coarsened to l_FEA = 3 to keep CI fast) gives the period
+// within 2 % from both the modal analysis and the transient run.
+TEST(SolidCases, ShellBreathing) {
+  fs::path out = fresh_dir("breathing");
+  std::ifstream in(kSource / "cases/shell_breathing.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  auto replace = [&](const std::string& a, const std::string& b) {
+    auto at = text.find(a);
+    ASSERT_NE(at, std::string::npos) << a;
+    text.replace(at, a.size(), b);
+  };
+  replace("l_fea = 2.0", "l_fea = 3.0");
+  replace("refine_l_fea = [4.0, 3.0]", "refine_l_fea = []");
+  write(out.string() + "-case/shell_breathing.toml", text);
+  ASSERT_EQ(run(out.string() + "-case/shell_breathing.toml --out " + out.string()), 0);
+  fs::remove_all(out.string() + "-case");
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_LT(s["metrics"]["relative_error_modal"].get<double>(), 0.02);
+  EXPECT_LT(s["metrics"]["relative_error_transient"].get<double>(), 0.02);
+  fs::remove_all(out);
+}
+
+// Guards: a transient run writes the XDMF series and one HDF5 file per output step, and free
+// particles keep their momentum (the pulse is self-equilibrated; summary values are totals).
+TEST(SolidCases, TransientRbcPulse) {
+  fs::path out = fresh_dir("rbc");
+  ASSERT_EQ(
+      run((kSource / "cases/solid_rbc_pulse.toml").string() + " --steps 100 --out " + out.string()),
+      0);
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  EXPECT_TRUE(fs::exists(out / "surfaces_00000050.h5"));
+  EXPECT_TRUE(fs::exists(out / "surfaces_00000100.h5"));
+  std::ifstream x(out / "surfaces.xmf");
+  std::string xmf((std::istreambuf_iterator<char>(x)), {});
+  EXPECT_NE(xmf.find("TopologyType=\"Triangle\""), std::string::npos);
+  // Particle 0: mass of the RBC times 0.01 along x; here only checked to stay along x.
+  auto p = s["metrics"]["particles"][0]["linear_momentum"];
+  EXPECT_LT(std::abs(p[1].get<double>()) + std::abs(p[2].get<double>()),
+            1e-9 * std::abs(p[0].get<double>()));
+  fs::remove_all(out);
+}
+
+// Guards: bad input exits 2 with a message naming the file, line, key and what is allowed.
+TEST(SolidCases, BadPoissonRatioIsAnInputError) {
+  fs::path dir = fresh_dir("bad");
+  write(dir / "bad.toml",
+        "[run]\nsteps = 1\n[solid]\n[[solid.type]]\nname = \"s\"\nnu = 0.6\n"
+        "[[solid.particle]]\ntype = \"s\"\n");
+  std::string err;
+  EXPECT_EQ(run((dir / "bad.toml").string() + " --out " + (dir / "out").string(), &err), 2);
+  EXPECT_NE(err.find("bad.toml:6"), std::string::npos) << err;
+  EXPECT_NE(err.find("nu"), std::string::npos) << err;
+  fs::remove_all(dir);
+}
+
+// Guards: a particle naming no type is refused before the run (exit 2, the known types listed).
+TEST(SolidCases, UnknownParticleTypeIsAnInputError) {
+  fs::path dir = fresh_dir("unknown");
+  write(dir / "u.toml",
+        "[run]\nsteps = 1\n[solid]\n[[solid.type]]\nname = \"s\"\n[[solid.particle]]\ntype = "
+        "\"t\"\n");
+  std::string err;
+  EXPECT_EQ(run((dir / "u.toml").string() + " --out " + (dir / "out").string(), &err), 2);
+  EXPECT_NE(err.find("known: s"), std::string::npos) << err;
+  fs::remove_all(dir);
+}
+
+// Guards: beta = 1/6 above its stability limit is warned about and the blow-up is a diagnosed
+// stop (exit 3, status unstable), not a silent NaN. dt = 0.5 is ~4x the limit of this tet ball.
+TEST(SolidCases, UnstableNewmarkIsDiagnosed) {
+  fs::path dir = fresh_dir("unstable");
+  write(dir / "u.toml",
+        "[run]\nsteps = 400\n[solid]\ndt = 0.5\nnewmark_beta = 0.1666666667\n"
+        "[[solid.type]]\nname = \"ball\"\nkind = \"solid\"\nradius = 3.0\nl_fea = 1.5\nE = 100.0\n"
+        "[[solid.particle]]\ntype = \"ball\"\n[solid.load]\nnodal_force_nodes = [0]\nnodal_force = "
+        "[0.01, 0.0, 0.0]\n");
+  std::string err;
+  EXPECT_EQ(run((dir / "u.toml").string() + " --out " + (dir / "out").string(), &err), 3);
+  EXPECT_NE(err.find("stability limit"), std::string::npos) << err;
+  EXPECT_EQ(summary(dir / "out")["status"], "unstable");
+  fs::remove_all(dir);
+}

@@ -1,0 +1,118 @@
+// Mesh tests: built-in shapes are closed, outward and at the requested edge length; the Gmsh
+// reader reads MSH 4.1 and names the line of a malformed file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "coupling_protocol/case/case_file.hpp"
+#include "solid_fea/mesh/generators.hpp"
+#include "solid_fea/mesh/gmsh.hpp"
+
+using namespace lbfea::solid;
+
+// Guards: the geodesic sphere is closed (Euler: V - E + F = 2), outward, and its mean edge is
+// within 15 % of l_fea (the frequency is an integer: the best f can miss by up to half a step).
+TEST(Mesh, SphereIsClosedOutwardAndSized) {
+  SurfaceMesh m = sphere_surface(10.0, 2.0);
+  MeshQuality q = quality(m);
+  const long V = static_cast<long>(m.nodes.size()), F = static_cast<long>(m.triangles.size());
+  EXPECT_EQ(V - 3 * F / 2 + F, 2);
+  EXPECT_GT(signed_volume(m), 0);
+  EXPECT_NEAR(q.mean_edge, 2.0, 0.3);
+  EXPECT_GT(q.min_angle_deg, 45);
+  // Inscribed polyhedron: volume a little below 4/3 pi R^3 (O(h^2): 1.5 % at h/R = 0.2).
+  EXPECT_NEAR(q.volume / (4.0 / 3 * M_PI * 1000), 1.0, 0.03);
+}
+
+// Guards: the Evans-Fung red cell at the paper's size: diameter 24, closed and outward, volume
+// and area of the normalised shape (formulas.md: 94 um^3 and 134 um^2 at R0 = 3.91 um, scaled by
+// (12/3.91)^3 and ^2; tolerance 5 %: faceting at l_fea = 2).
+TEST(Mesh, RedBloodCellHasEvansFungSize) {
+  SurfaceMesh m = rbc_surface(24.0, 2.0);
+  MeshQuality q = quality(m);
+  EXPECT_GT(signed_volume(m), 0);
+  const double s = 12.0 / 3.91;
+  EXPECT_NEAR(q.volume / (94.0 * s * s * s), 1.0, 0.05);
+  EXPECT_NEAR(q.area / (134.0 * s * s), 1.0, 0.05);
+  double dmax = 0;
+  for (const auto& x : m.nodes) dmax = std::max(dmax, 2 * std::hypot(x.x(), x.y()));
+  EXPECT_NEAR(dmax, 24.0, 1e-9);
+  EXPECT_GT(q.min_angle_deg, 20);
+}
+
+// Guards: the tetrahedral ellipsoid has positive tets filling about the ellipsoid's volume and a
+// closed boundary surface.
+TEST(Mesh, EllipsoidTetsFillTheVolume) {
+  VolumeMesh v = ellipsoid_volume(Vec3(3.0, 2.0, 1.5), 0.4);
+  for (const auto& t : v.tets)
+    ASSERT_GT(tet_volume(v.nodes[t[0]], v.nodes[t[1]], v.nodes[t[2]], v.nodes[t[3]]), 0);
+  MeshQuality q = quality(v);
+  // Inscribed faceted boundary: the deficit is O((h/c)^2), a few % at h/c ~ 0.25.
+  EXPECT_NEAR(q.volume / (4.0 / 3 * M_PI * 9.0), 1.0, 0.05);
+  SurfaceMesh s = boundary_surface(v);
+  EXPECT_NEAR(signed_volume(s), q.volume, 1e-9 * q.volume);
+}
+
+namespace {
+const char* kOneTet = R"($MeshFormat
+4.1 0 8
+$EndMeshFormat
+$PhysicalNames
+1
+3 7 "body"
+$EndPhysicalNames
+$Entities
+0 0 0 1
+1 0 0 0 1 1 1 1 7 0
+$EndEntities
+$Nodes
+1 4 1 4
+3 1 0 4
+1
+2
+3
+4
+0 0 0
+1 0 0
+0 1 0
+0 0 1
+$EndNodes
+$Elements
+1 1 1 1
+3 1 4 1
+1 1 2 3 4
+$EndElements
+)";
+}
+
+// Guards: a valid MSH 4.1 file gives its nodes, the tetrahedron with its physical group and name.
+TEST(Gmsh, ReadsNodesElementsAndGroups) {
+  GmshMesh m = parse_gmsh(kOneTet, "one.msh");
+  ASSERT_EQ(m.nodes.size(), 4u);
+  ASSERT_EQ(m.tets.size(), 1u);
+  EXPECT_EQ(m.tet_groups[0], 7);
+  EXPECT_EQ(m.group_names.at(7), "body");
+  EXPECT_NEAR(tet_volume(m.nodes[m.tets[0][0]], m.nodes[m.tets[0][1]], m.nodes[m.tets[0][2]],
+                         m.nodes[m.tets[0][3]]),
+              1.0 / 6, 1e-15);
+}
+
+// Guards: a malformed file is an InputError naming file:line (here line 27, the element line,
+// which refers to node 9, which does not exist).
+TEST(Gmsh, MalformedFileNamesTheLine) {
+  std::string bad = kOneTet;
+  bad.replace(bad.find("1 1 2 3 4"), 9, "1 1 2 3 9");
+  try {
+    parse_gmsh(bad, "bad.msh");
+    FAIL() << "no error";
+  } catch (const lbfea::coupling::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.msh:27:"), std::string::npos) << e.what();
+  }
+}
+
+// Guards: unsupported element types (second-order triangles, type 9) are refused by name.
+TEST(Gmsh, RejectsUnsupportedElements) {
+  std::string bad = kOneTet;
+  bad.replace(bad.find("3 1 4 1"), 7, "3 1 9 1");
+  EXPECT_THROW(parse_gmsh(bad, "t.msh"), lbfea::coupling::InputError);
+}

@@ -1,0 +1,145 @@
+// Per-particle surface diagnostics (volume, centroid, equivalent ellipsoid, Taylor deformation,
+// stresslet of paper eq. 3.4) against closed-form values.
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "solid_fea/particle/surface_diagnostics.hpp"
+
+using namespace lbfea::solid;
+
+namespace {
+
+struct Mesh {
+  std::vector<double> xyz;
+  std::vector<std::int32_t> tri;
+};
+
+Mesh icosphere(int levels) {  // unit sphere, outward-oriented
+  const double g = (1 + std::sqrt(5.0)) / 2;
+  std::vector<std::array<double, 3>> v = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
+                                          {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      v.push_back({(v[a][0] + v[b][0]) / 2, (v[a][1] + v[b][1]) / 2, (v[a][2] + v[b][2]) / 2});
+      return mid[key] = static_cast<int>(v.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> nf;
+    for (auto& t : f) {
+      int a = midpoint(t[0], t[1]), b = midpoint(t[1], t[2]), c = midpoint(t[2], t[0]);
+      nf.push_back({t[0], a, c});
+      nf.push_back({t[1], b, a});
+      nf.push_back({t[2], c, b});
+      nf.push_back({a, b, c});
+    }
+    f = nf;
+  }
+  Mesh m;
+  for (auto& p : v) {
+    double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int d = 0; d < 3; ++d) m.xyz.push_back(p[d] / n);
+  }
+  for (auto& t : f)
+    for (int k : t) m.tri.push_back(k);
+  return m;
+}
+
+Mesh cube(double a, Eigen::Vector3d o) {  // axis-aligned cube [o, o + a], 12 outward triangles
+  Mesh m;
+  for (int k = 0; k < 8; ++k) {
+    m.xyz.push_back(o[0] + a * (k & 1));
+    m.xyz.push_back(o[1] + a * ((k >> 1) & 1));
+    m.xyz.push_back(o[2] + a * ((k >> 2) & 1));
+  }
+  m.tri = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  return m;
+}
+
+}  // namespace
+
+TEST(SurfaceMeasures, CubeIsExact) {
+  // A polyhedron's volume, centroid and second moment are exact sums: round-off only.
+  Mesh m = cube(2.0, {1, -3, 5});
+  auto s = measure_surface(m.xyz, m.tri);
+  EXPECT_NEAR(s.volume, 8.0, 1e-13);
+  EXPECT_NEAR(s.area, 24.0, 1e-13);
+  EXPECT_NEAR((s.centroid - Eigen::Vector3d(2, -2, 6)).norm(), 0.0, 1e-13);
+  // J = V a^2 / 12 I for a cube of side a.
+  EXPECT_NEAR((s.second_moment - 8.0 * 4.0 / 12.0 * Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+}
+
+TEST(SurfaceMeasures, InwardSurfaceIsRejected) {
+  Mesh m = cube(1.0, {0, 0, 0});
+  for (std::size_t t = 0; t < m.tri.size(); t += 3) std::swap(m.tri[t + 1], m.tri[t + 2]);
+  EXPECT_THROW(measure_surface(m.xyz, m.tri), std::invalid_argument);
+}
+
+TEST(SurfaceMeasures, EllipsoidAxesAndTaylorDeformationConverge) {
+  // An ellipsoid (10, 8, 6) tilted 30 degrees in the x-y plane: D = (10 - 8)/(10 + 8), angle 30 deg.
+  // The inscribed polyhedron's error is O(h^2): it must fall by about 4 per refinement level.
+  const double a = 10, b = 8, c = 6, th = std::numbers::pi / 6;
+  double prev_err = 0;
+  for (int level : {3, 4, 5}) {
+    Mesh m = icosphere(level);
+    for (std::size_t k = 0; k < m.xyz.size(); k += 3) {
+      double x = a * m.xyz[k], y = b * m.xyz[k + 1], z = c * m.xyz[k + 2];
+      m.xyz[k] = 40 + std::cos(th) * x - std::sin(th) * y;
+      m.xyz[k + 1] = 30 + std::sin(th) * x + std::cos(th) * y;
+      m.xyz[k + 2] = 20 + z;
+    }
+    auto s = measure_surface(m.xyz, m.tri);
+    auto d = taylor_deformation(s, 0, 1);
+    double err = std::abs(d.D - 2.0 / 18.0) / (2.0 / 18.0) + std::abs(s.volume / (4.0 / 3 * std::numbers::pi * a * b * c) - 1);
+    EXPECT_NEAR(d.inclination_rad, th, 1e-3) << "level " << level;
+    EXPECT_NEAR((s.centroid - Eigen::Vector3d(40, 30, 20)).norm(), 0.0, 1e-10);
+    if (level > 3) {
+      EXPECT_LT(err, prev_err / 3.0) << "not converging at second order, level " << level;
+    }
+    prev_err = err;
+  }
+  EXPECT_LT(prev_err, 2e-3);
+}
+
+TEST(Stresslet, UniformPressureHasNoStresslet) {
+  // f = -p n A at triangle centroids: sum x f^T = -p V I exactly (divergence theorem, centroid rule
+  // exact for linear integrands), so the trace-free stresslet vanishes to round-off.
+  Mesh m = icosphere(3);
+  std::vector<double> pts, f;
+  for (std::size_t t = 0; t < m.tri.size(); t += 3) {
+    Eigen::Vector3d A(&m.xyz[3 * m.tri[t]]), B(&m.xyz[3 * m.tri[t + 1]]), C(&m.xyz[3 * m.tri[t + 2]]);
+    Eigen::Vector3d na = 0.5 * (B - A).cross(C - A), x = (A + B + C) / 3;
+    for (int d = 0; d < 3; ++d) { pts.push_back(x[d]); f.push_back(-2.5 * na[d]); }
+  }
+  auto s = measure_surface(m.xyz, m.tri);
+  Eigen::Matrix3d S = stresslet(pts, f, s.centroid, m.xyz, m.tri, {}, 1.0);
+  EXPECT_LT(S.norm(), 1e-13);
+}
+
+TEST(Stresslet, SurfaceVelocityTerm) {
+  // For u = (W + E) x, the velocity term is -mu int (u n^T + n u^T) dA = -2 mu V E exactly
+  // (u linear on flat triangles); the rotation W contributes nothing.
+  Mesh m = icosphere(3);
+  Eigen::Matrix3d E, W;
+  E << 0, 0.5, 0, 0.5, 0, 0, 0, 0, 0;
+  W << 0, 0.3, 0, -0.3, 0, 0.2, 0, -0.2, 0;
+  std::vector<double> vel;
+  for (std::size_t k = 0; k < m.xyz.size(); k += 3) {
+    Eigen::Vector3d u = (W + E) * Eigen::Vector3d(m.xyz[k], m.xyz[k + 1], m.xyz[k + 2]);
+    for (int d = 0; d < 3; ++d) vel.push_back(u[d]);
+  }
+  auto s = measure_surface(m.xyz, m.tri);
+  Eigen::Matrix3d S = stresslet({}, {}, s.centroid, m.xyz, m.tri, vel, 0.7);
+  EXPECT_LT((S + 2 * 0.7 * s.volume * E).norm(), 1e-12);
+}
+
