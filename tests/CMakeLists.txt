@@ -5,6 +5,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Everything the unit-labelled tests need, so the sanitizer build can build just that.
+add_custom_target(lbfea-unit-tests)
+
 # lbfea_add_test(<name> SOURCES <files...> LIBS <targets...> LABELS <labels...> [TIMEOUT <s>])
 # Each TEST() becomes its own CTest test, carrying the labels.
 function(lbfea_add_test name)
@@ -18,6 +21,9 @@ function(lbfea_add_test name)
     LBFEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LBFEA_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
                        DISCOVERY_TIMEOUT 60)
+  if("unit" IN_LIST T_LABELS)
+    add_dependencies(lbfea-unit-tests ${name})
+  endif()
 endfunction()
 
 # A component's tests are built when the component is (see LBFEA_COMPONENTS).

@@ -41,6 +41,7 @@ if(LBFEA_CLANG_HAS_LIBFUZZER)
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_decoder.cpp ${proto}/messages.cpp ${proto}/messages.hpp
     COMMENT "libFuzzer target of the coupling message decoder (clang)" VERBATIM)
   add_custom_target(coupling_fuzz_decoder ALL DEPENDS ${fuzzer})
+  add_dependencies(lbfea-unit-tests coupling_fuzz_decoder)
   add_test(NAME coupling_fuzz_decoder
            COMMAND ${fuzzer} -max_total_time=10 -seed=1 -rss_limit_mb=2048 -print_final_stats=1)
   set_tests_properties(coupling_fuzz_decoder PROPERTIES LABELS unit TIMEOUT 60)

@@ -8,3 +8,9 @@ if(TARGET lbfea-fluid)
   lbfea_add_test(foundation_cli_test SOURCES cli_test.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
   add_dependencies(foundation_cli_test lbfea lbfea-fluid)
 endif()
+# Every shipped case runs to status ok (needs both solvers).
+if(TARGET lbfea-fluid AND TARGET lbfea-solid)
+  add_test(NAME foundation.all_cases_run
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/all_cases.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(foundation.all_cases_run PROPERTIES LABELS integration TIMEOUT 900)
+endif()

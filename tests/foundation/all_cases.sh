@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Every case file in cases/ runs as shipped and writes summary.json with status "ok" (the brief's
+# rule for cases/). Each case must start with a comment saying what it checks.
+set -u
+src=${1:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
+bin=${2:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+export OMP_WAIT_POLICY=PASSIVE
+fail=0
+for c in "$src"/cases/*.toml; do
+  name=$(basename "$c" .toml)
+  if ! head -n 1 "$c" | grep -q '^#'; then
+    echo "FAIL $name: the case does not open with a comment saying what it checks"; fail=1; continue
+  fi
+  start=$(date +%s%N)
+  "$bin/bin/lbfea" run "$c" --quiet --out "$out/$name" >"$out/$name.log" 2>&1
+  rc=$?
+  ms=$(( ($(date +%s%N) - start) / 1000000 ))
+  secs="$((ms / 1000)).$(printf %03d $((ms % 1000)))"
+  status=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['status'])" "$out/$name/summary.json" 2>/dev/null)
+  if [ $rc -ne 0 ] || [ "$status" != "ok" ]; then
+    echo "FAIL $name: exit $rc, status '${status:-no summary.json}' (${secs}s)"; tail -n 5 "$out/$name.log"; fail=1
+  else
+    printf 'ok   %-28s %8s s\n' "$name" "$secs"
+  fi
+done
+exit $fail
