@@ -60,8 +60,8 @@ coupling::RunResult run_fluid(coupling::RunContext& ctx) {
   const long steps = ctx.steps, check_every = setup.check_interval;
   const Grid& g = setup.params.grid;
   ctx.folder.log().info("fluid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
-                        std::to_string(g.nz) + ", " + std::to_string(omp_get_max_threads()) +
-                        " threads, " + std::to_string(solver->bytes() >> 20) + " MiB of populations");
+                        std::to_string(g.nz) + ", " + std::to_string(solver->threads()) +
+                        (solver->threads() == 1 ? " thread, " : " threads, ") + std::to_string(solver->bytes() >> 20) + " MiB of populations");
 
   const Diagnostics d0 = solver->diagnose();
   check(d0, d0.mass, setup, *solver, out, ctx.folder.log());
@@ -108,7 +108,7 @@ coupling::RunResult run_fluid(coupling::RunContext& ctx) {
   auto& m = r.metrics;
   const double updates = double(g.interior_nodes()) * double(r.steps);
   m["mlups"] = step_seconds > 0 ? updates / step_seconds / 1e6 : 0.0;
-  m["threads"] = omp_get_max_threads();
+  m["threads"] = solver->threads();
   m["precision"] = setup.precision == Precision::Float ? "float" : "double";
   m["mass"] = d.mass;
   m["mass_relative_change"] = (d.mass - d0.mass) / d0.mass;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <omp.h>
+
 #include "fluid_lbm/collision/collision.hpp"
 #include "fluid_lbm/solver/detail/aa_kernel.hpp"
 
@@ -210,6 +212,9 @@ class LatticeSolver final : public FluidSolver {
     return sizeof(T) == sizeof(double) ? Precision::Double : Precision::Float;
   }
   std::size_t bytes() const override { return pop_.bytes(); }
+  int threads() const override {
+    return p_.grid.interior_nodes() >= kParallelNodes ? omp_get_max_threads() : 1;
+  }
 
  private:
   /// The populations f_i - w_i arriving at a node at the current time, whichever half is next.

@@ -123,6 +123,8 @@ class FluidSolver {
   virtual const FluidParams& params() const = 0;
   virtual Precision precision() const = 0;
   virtual std::size_t bytes() const = 0;  ///< population storage
+  /// Threads a step runs on: OpenMP's, or 1 for boxes too small to share (results are the same).
+  virtual int threads() const = 0;
 };
 
 }  // namespace lbfea::fluid
