@@ -10,42 +10,11 @@
 #include "fluid_lbm/io/field_output.hpp"
 #include "fluid_lbm/setup/fluid_case.hpp"
 #include "fluid_lbm/setup/particle_run.hpp"
+#include "fluid_lbm/setup/stability_check.hpp"
 
 namespace lbfea::fluid {
 namespace {
 
-std::string node_name(const std::array<int, 3>& n) {
-  std::ostringstream s;
-  s << "node (" << n[0] << "," << n[1] << "," << n[2] << ")";
-  return s.str();
-}
-
-/// Throws NumericalInstability (after writing the fields) when a check fails.
-void check(const Diagnostics& d, double mass0, const FluidSetup& setup, FluidSolver& solver,
-           FieldOutput& out, coupling::Log& log) {
-  std::string which, where, detail;
-  if (!d.finite) {
-    which = "nan";
-    where = node_name(d.first_nonfinite_node);
-    detail = "a population is NaN or Inf (first such node in x-fastest order)";
-  } else if (d.max_mach > setup.mach_limit) {
-    which = "mach";
-    where = node_name(d.max_mach_node);
-    detail = "Mach number " + std::to_string(d.max_mach) + " exceeds fluid.mach_limit = " +
-             std::to_string(setup.mach_limit) + "; lower the velocities or raise tau";
-  } else if (std::abs(d.mass - mass0) > setup.mass_tolerance * mass0) {
-    which = "mass";
-    where = "whole box";
-    detail = "total mass changed by " + std::to_string((d.mass - mass0) / mass0) +
-             " (relative), beyond fluid.mass_tolerance";
-  } else {
-    return;
-  }
-  const auto file = out.write(solver, "unstable");
-  log.warn("check '" + which + "' failed at step " + std::to_string(solver.time()) + ", " + where +
-           ": " + detail + "; fields written to " + file.filename().string());
-  throw coupling::NumericalInstability(which, solver.time(), where, detail);
-}
 
 }  // namespace
 
@@ -64,7 +33,7 @@ coupling::RunResult run_fluid(coupling::RunContext& ctx) {
                         (solver->threads() == 1 ? " thread, " : " threads, ") + std::to_string(solver->bytes() >> 20) + " MiB of populations");
 
   const Diagnostics d0 = solver->diagnose();
-  check(d0, d0.mass, setup, *solver, out, ctx.folder.log());
+  check_stability(d0, {d0.mass, d0.mass}, setup, *solver, out, ctx.folder.log());
   if (interval > 0) out.write(*solver);
 
   // Taylor-Green: the viscosity is measured from the energy decay between t1 and the end, t1 a
@@ -92,7 +61,7 @@ coupling::RunResult run_fluid(coupling::RunContext& ctx) {
     ctx.status.update(next);
     if (next % check_every == 0 || next == steps) {
       d = solver->diagnose();
-      check(d, d0.mass, setup, *solver, out, ctx.folder.log());
+      check_stability(d, {d0.mass, d0.mass}, setup, *solver, out, ctx.folder.log());
     }
     if (interval > 0 && next % interval == 0) out.write(*solver);
     if (tg && next == t1 && t1 > 0) {

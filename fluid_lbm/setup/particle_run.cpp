@@ -14,6 +14,7 @@
 #include "fluid_lbm/particle/prescribed_particle.hpp"
 #include "fluid_lbm/setup/fluid_case.hpp"
 #include "fluid_lbm/setup/particle_case.hpp"
+#include "fluid_lbm/setup/stability_check.hpp"
 
 namespace lbfea::fluid {
 namespace {
@@ -59,12 +60,6 @@ class ParticleOutput {
   std::filesystem::path dir_;
   coupling::io::XdmfSeries series_;
 };
-
-std::string node_name(const std::array<int, 3>& n) {
-  std::ostringstream s;
-  s << "node (" << n[0] << "," << n[1] << "," << n[2] << ")";
-  return s.str();
-}
 
 }  // namespace
 
@@ -124,32 +119,13 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
 
   const Diagnostics d0 = solver->diagnose();
   Diagnostics d = d0;
-  auto check = [&](long step) {
+  auto check = [&] {
     d = solver->diagnose();
     const double expected = d0.mass + boundary.mass_added() - boundary.mass_removed();
-    std::string which, where, detail;
-    if (!d.finite) {
-      which = "nan";
-      where = node_name(d.first_nonfinite_node);
-      detail = "a population is NaN or Inf (first such node in x-fastest order)";
-    } else if (d.max_mach > setup.mach_limit) {
-      which = "mach";
-      where = node_name(d.max_mach_node);
-      detail = "Mach number " + std::to_string(d.max_mach) + " exceeds fluid.mach_limit";
-    } else if (std::abs(d.mass - expected) > setup.mass_tolerance * d0.mass) {
-      which = "mass";
-      where = "whole box";
-      detail = "fluid mass off its bookkeeping (initial + refilled - covered) by " +
-               std::to_string((d.mass - expected) / d0.mass) + " (relative), beyond fluid.mass_tolerance";
-    } else {
-      return;
-    }
-    const auto file = out.write(*solver, "unstable");
-    ctx.folder.log().warn("check '" + which + "' failed at step " + std::to_string(step) + ", " + where + ": " +
-                          detail + "; fields written to " + file.filename().string());
-    throw coupling::NumericalInstability(which, step, where, detail);
+    check_stability(d, {expected, d0.mass, "fluid mass off its bookkeeping (initial + refilled - covered)"},
+                    setup, *solver, out, ctx.folder.log());
   };
-  check(0);
+  check();
   if (interval > 0) {
     out.write(*solver);
     write_particles(0);
@@ -203,7 +179,7 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
     }
     ctx.status.update(done);
     if (done % check_every == 0 || done == steps) {
-      check(done);
+      check();
       for (std::size_t p = 0; p < parts.size(); ++p)
         history[p].push_back({done, last[p].force[0], last[p].force[1], last[p].force[2], last[p].normal,
                               boundary.enclosed(p).size()});
