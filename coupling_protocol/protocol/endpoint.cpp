@@ -70,127 +70,125 @@ struct Buffer {
 
 // ---- live: the shared-memory channel ----
 
+/// What both live endpoints hold: the segment, the channel, the agreed scene and the recording tap,
+/// and how a side ends (normally or failed) so that the recording keeps what was exchanged.
+struct LiveLink {
+  LiveLink(RunContext& c, const CouplingConfig& k, Role role)
+      : ctx(c), cfg(k), seg(Segment::attach(c.options.channel)), ch(open_channel(c, seg, role, k)) {}
+  void finish() {
+    ch.release();
+    if (recorder) recorder->commit();
+  }
+  void fail(const std::string& text) {
+    ch.fail(text);
+    // What was exchanged before the failure stays in the recording (the open block is completed).
+    if (recorder) try { recorder->commit(); } catch (const std::exception&) {}
+  }
+  RunContext& ctx;
+  CouplingConfig cfg;
+  Segment seg;
+  Channel ch;
+  Scene scene;
+  std::unique_ptr<Recorder> recorder;
+};
+
 class LiveSolid final : public SolidEndpoint {
  public:
   LiveSolid(RunContext& ctx, const CouplingConfig& cfg)
-      : ctx_(ctx), cfg_(cfg), seg_(Segment::attach(ctx.options.channel)), ch_(open_channel(ctx, seg_, Role::Solid, cfg)) {}
+      : l_(ctx, cfg, Role::Solid) {}
 
   void handshake(const Scene& scene, std::int64_t start) override {
-    scene_ = scene;
-    scene_.max_links = effective_max_links(scene.max_links, seg_);
-    if (seg_.scene_hash() != 0 && seg_.scene_hash() != scene.scene_hash)
-      throw PeerFailure("handshake: the orchestrator's case hash " + hex(seg_.scene_hash()) + " differs from the solid's " +
+    l_.scene = scene;
+    l_.scene.max_links = effective_max_links(scene.max_links, l_.seg);
+    if (l_.seg.scene_hash() != 0 && l_.seg.scene_hash() != scene.scene_hash)
+      throw PeerFailure("handshake: the orchestrator's case hash " + hex(l_.seg.scene_hash()) + " differs from the solid's " +
                         hex(scene.scene_hash) + "; run both solvers on the same case and overrides");
-    auto& w = ch_.begin_send("slot for its Hello", start);
+    auto& w = l_.ch.begin_send("slot for its Hello", start);
     write_hello(w, Role::Solid, scene, start, static_cast<std::int32_t>(::getpid()), true);
-    ch_.send();
-    const std::byte* p = ch_.receive("Hello", start);
-    HelloView h = decode_hello(p, ch_.receive_capacity(), Role::Fluid);
+    l_.ch.send();
+    const std::byte* p = l_.ch.receive("Hello", start);
+    HelloView h = decode_hello(p, l_.ch.receive_capacity(), Role::Fluid);
     check_hello(h, Role::Solid, scene, start);
-    ch_.release();
-    recorder_ = recorder_for(ctx_, scene_, cfg_);
+    l_.ch.release();
+    l_.recorder = recorder_for(l_.ctx, l_.scene, l_.cfg);
   }
   SurfaceSlot surface_slot(std::int64_t step) override {
-    auto& w = ch_.begin_send("slot for the next surface", step);
-    return layout_surface(w, scene_, step, 0, ch_.sent());
+    auto& w = l_.ch.begin_send("slot for the next surface", step);
+    return layout_surface(w, l_.scene, step, 0, l_.ch.sent());
   }
   void publish_surface(std::uint32_t control) override {
-    auto& w = ch_.begin_send("slot", -1);  // already free: returns at once
+    auto& w = l_.ch.begin_send("slot", -1);  // already free: returns at once
     w.set_control(control);
-    if (recorder_) recorder_->surface(decode_surface(w.data(), w.capacity(), scene_));
-    ch_.send();
+    if (l_.recorder) l_.recorder->surface(decode_surface(w.data(), w.capacity(), l_.scene));
+    l_.ch.send();
   }
   TractionView receive_tractions(std::int64_t step) override {
-    const std::byte* p = ch_.receive("tractions", step);
-    TractionView v = decode_tractions(p, ch_.receive_capacity(), scene_);
+    const std::byte* p = l_.ch.receive("tractions", step);
+    TractionView v = decode_tractions(p, l_.ch.receive_capacity(), l_.scene);
     expect_step(v.step, step, "the fluid's Tractions message");
-    if (recorder_) recorder_->tractions(v);
+    if (l_.recorder) l_.recorder->tractions(v);
     return v;
   }
   std::uint32_t take_request() override {
-    std::uint32_t bits = seg_.take_request();
-    if (ctx_.interrupted.load() && !interrupt_seen_) {
+    std::uint32_t bits = l_.seg.take_request();
+    if (l_.ctx.interrupted.load() && !interrupt_seen_) {
       interrupt_seen_ = true;
       bits |= kStop | kCheckpoint;
     }
     return bits;
   }
-  void finish() override {
-    ch_.release();
-    if (recorder_) recorder_->commit();
-  }
-  void fail(const std::string& text) override {
-    ch_.fail(text);
-    // What was exchanged before the failure stays in the recording (the open block is completed).
-    if (recorder_) try { recorder_->commit(); } catch (const std::exception&) {}
-  }
+  void finish() override { l_.finish(); }
+  void fail(const std::string& text) override { l_.fail(text); }
 
  private:
-  RunContext& ctx_;
-  CouplingConfig cfg_;
-  Segment seg_;
-  Channel ch_;
-  Scene scene_;
-  std::unique_ptr<Recorder> recorder_;
+  LiveLink l_;
   bool interrupt_seen_ = false;
 };
 
 class LiveFluid final : public FluidEndpoint {
  public:
   LiveFluid(RunContext& ctx, const CouplingConfig& cfg)
-      : ctx_(ctx), cfg_(cfg), seg_(Segment::attach(ctx.options.channel)), ch_(open_channel(ctx, seg_, Role::Fluid, cfg)) {}
+      : l_(ctx, cfg, Role::Fluid) {}
 
   const Scene& handshake(const Scene& expected, std::int64_t start) override {
-    const std::byte* p = ch_.receive("Hello", start);
-    HelloView h = decode_hello(p, ch_.receive_capacity(), Role::Solid);
+    const std::byte* p = l_.ch.receive("Hello", start);
+    HelloView h = decode_hello(p, l_.ch.receive_capacity(), Role::Solid);
     check_hello(h, Role::Fluid, expected, start);
-    scene_ = scene_from_hello(h, effective_max_links(expected.max_links, seg_));
-    if (!expected.particles.empty() && expected.particles.size() != scene_.particles.size())
-      throw PeerFailure("handshake: the solid announces " + std::to_string(scene_.particles.size()) +
+    l_.scene = scene_from_hello(h, effective_max_links(expected.max_links, l_.seg));
+    if (!expected.particles.empty() && expected.particles.size() != l_.scene.particles.size())
+      throw PeerFailure("handshake: the solid announces " + std::to_string(l_.scene.particles.size()) +
                         " particles, the fluid's case has " + std::to_string(expected.particles.size()));
-    ch_.release();
-    auto& w = ch_.begin_send("slot for its Hello", start);
-    write_hello(w, Role::Fluid, scene_, start, static_cast<std::int32_t>(::getpid()), false);
-    ch_.send();
-    recorder_ = recorder_for(ctx_, scene_, cfg_);
-    return scene_;
+    l_.ch.release();
+    auto& w = l_.ch.begin_send("slot for its Hello", start);
+    write_hello(w, Role::Fluid, l_.scene, start, static_cast<std::int32_t>(::getpid()), false);
+    l_.ch.send();
+    l_.recorder = recorder_for(l_.ctx, l_.scene, l_.cfg);
+    return l_.scene;
   }
   SurfaceView receive_surface(std::int64_t step) override {
-    const std::byte* p = ch_.receive("surface", step);
-    SurfaceView v = decode_surface(p, ch_.receive_capacity(), scene_);
+    const std::byte* p = l_.ch.receive("surface", step);
+    SurfaceView v = decode_surface(p, l_.ch.receive_capacity(), l_.scene);
     expect_step(v.step, step, "the solid's Surface message");
-    if (recorder_) recorder_->surface(v);
+    if (l_.recorder) l_.recorder->surface(v);
     return v;
   }
   TractionSlot& traction_slot(std::int64_t step) override {
-    auto& w = ch_.begin_send("slot for the next tractions", step);
-    slot_ = layout_tractions(w, scene_, step, 0, ch_.sent());
+    auto& w = l_.ch.begin_send("slot for the next tractions", step);
+    slot_ = layout_tractions(w, l_.scene, step, 0, l_.ch.sent());
     return slot_;
   }
   void publish_tractions(std::uint32_t averaged) override {
-    auto& w = ch_.begin_send("slot", -1);
+    auto& w = l_.ch.begin_send("slot", -1);
     slot_.finish(averaged);
-    if (recorder_) recorder_->tractions(decode_tractions(w.data(), w.capacity(), scene_));
-    ch_.send();
+    if (l_.recorder) l_.recorder->tractions(decode_tractions(w.data(), w.capacity(), l_.scene));
+    l_.ch.send();
   }
-  void finish() override {
-    ch_.release();
-    if (recorder_) recorder_->commit();
-  }
-  void fail(const std::string& text) override {
-    ch_.fail(text);
-    // What was exchanged before the failure stays in the recording (the open block is completed).
-    if (recorder_) try { recorder_->commit(); } catch (const std::exception&) {}
-  }
+  void finish() override { l_.finish(); }
+  void fail(const std::string& text) override { l_.fail(text); }
 
  private:
-  RunContext& ctx_;
-  CouplingConfig cfg_;
-  Segment seg_;
-  Channel ch_;
-  Scene scene_;
+  LiveLink l_;
   TractionSlot slot_;
-  std::unique_ptr<Recorder> recorder_;
 };
 
 // ---- file-driven: a recording or a prescription ----
