@@ -3,6 +3,10 @@ lbfea_add_test(fluid_unit_tests
   SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp test_particle.cpp
     test_sphere_drag.cpp
   LIBS lbfea::fluid LABELS unit TIMEOUT 120)
+# The near-contact model of paper 2.5 on ideal shapes (geometry and force law, no fluid).
+lbfea_add_test(near_contact_tests
+  SOURCES test_near_contact.cpp
+  LIBS lbfea::fluid LABELS unit TIMEOUT 300)
 lbfea_add_test(fluid_validation_tests
   SOURCES test_validation.cpp test_particle_validation.cpp
   LIBS lbfea::fluid LABELS validation TIMEOUT 300)

@@ -1,0 +1,625 @@
+#include "coupling_protocol/contact/near_contact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "coupling_protocol/errors/errors.hpp"
+
+namespace lbfea::coupling::contact {
+
+void add_contact_section(Schema& schema) {
+  const ContactSettings d;
+  auto& s = schema
+                .section("contact",
+                         "near-contact forces between surfaces and walls (paper 2.5): link-wise "
+                         "lubrication below one link length, exponential contact below g_c")
+                .optional();
+  s.boolean("enabled").def(false).help("add the near-contact forces (2.16)");
+  s.real("q_bar").def(d.q_bar).greater_than(0).help("the lubrication constant (Ding & Aidun 2003)");
+  s.real("cutoff_over_radius")
+      .def(d.cutoff_over_radius)
+      .greater_than(0)
+      .less_than(1)
+      .help("g_c / R: lubrication is capped and contact acts below g_c (paper 3.4: 0.02)");
+  s.real("length_over_radius")
+      .def(d.length_over_radius)
+      .greater_than(0)
+      .less_than(1)
+      .help("sigma_c / R: the contact force's decay length (paper 3.4: 0.02)");
+  s.real("velocity_scale")
+      .def(d.velocity_scale)
+      .at_least(0)
+      .help(
+          "U of A_c = 6 pi mu R U (lattice units); 0 = the scene's (shear rate x R, or the largest "
+          "prescribed speed)");
+  s.real("friction")
+      .def(d.friction)
+      .at_least(0)
+      .help("mu_SF of (2.18); 1 leaves the contact force unchanged");
+  s.real("tolerance")
+      .def(d.tolerance)
+      .greater_than(0)
+      .help("the t + 1 iteration of (2.19) stops at |F_k - F_(k-1)| <= tolerance |F_k|");
+  s.integer("max_iterations")
+      .def(d.max_iterations)
+      .at_least(1)
+      .help("most re-solves of one step's t + 1 iteration");
+}
+
+ContactSettings read_contact(const Case& c) {
+  ContactSettings s;
+  if (!c.has("contact")) return s;
+  const CaseTable& t = c.table("contact");
+  s.enabled = t.boolean("enabled");
+  s.q_bar = t.real("q_bar");
+  s.cutoff_over_radius = t.real("cutoff_over_radius");
+  s.length_over_radius = t.real("length_over_radius");
+  s.velocity_scale = t.real("velocity_scale");
+  s.friction = t.real("friction");
+  s.tolerance = t.real("tolerance");
+  s.max_iterations = t.integer("max_iterations");
+  return s;
+}
+
+Box Box::from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity) {
+  Box b;
+  b.n = region.box;
+  b.periodic = region.periodic;
+  for (int a = 0; a < 3; ++a)
+    for (int side = 0; side < 2; ++side)
+      if (region.touches_wall(a, side))
+        b.walls.push_back({a, side, side == 0 ? 0.0 : double(region.box[std::size_t(a)]),
+                           velocity[2 * a + side]});
+  return b;
+}
+
+namespace {
+
+constexpr double kLink = std::numbers::sqrt2;  // the longest D3Q19 link
+
+/// The nine D3Q19 lattice lines (one of each pair +-c) and, for each, two integer linear forms
+/// (u, v) that are constant along the line and number the lines one-to-one.
+struct LineFamily {
+  std::array<int, 3> c;
+  std::array<int, 3> u, v;
+};
+constexpr std::array<LineFamily, 9> kFamilies = {{
+    {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+    {{0, 1, 0}, {1, 0, 0}, {0, 0, 1}},
+    {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}},
+    {{1, 1, 0}, {1, -1, 0}, {0, 0, 1}},
+    {{1, -1, 0}, {1, 1, 0}, {0, 0, 1}},
+    {{1, 0, 1}, {1, 0, -1}, {0, 1, 0}},
+    {{1, 0, -1}, {1, 0, 1}, {0, 1, 0}},
+    {{0, 1, 1}, {0, 1, -1}, {1, 0, 0}},
+    {{0, 1, -1}, {0, 1, 1}, {1, 0, 0}},
+}};
+
+double dot(const Vec& a, const Vec& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+double dot(const std::array<int, 3>& a, const Vec& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+Vec cross(const Vec& a, const Vec& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+Vec sub(const Vec& a, const Vec& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double norm(const Vec& a) {
+  return std::sqrt(dot(a, a));
+}
+
+Vec node(std::span<const double> xyz, std::int32_t i) {
+  const auto k = 3 * std::size_t(i);
+  return {xyz[k], xyz[k + 1], xyz[k + 2]};
+}
+
+struct Bounds {
+  Vec lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  void add(const Vec& p) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  }
+  Bounds grown(double d) const {
+    Bounds b = *this;
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] -= d;
+      b.hi[a] += d;
+    }
+    return b;
+  }
+  Bounds shifted(const Vec& s) const {
+    Bounds b = *this;
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] += s[a];
+      b.hi[a] += s[a];
+    }
+    return b;
+  }
+  bool meets(const Bounds& o) const {
+    for (int a = 0; a < 3; ++a)
+      if (lo[a] > o.hi[a] || o.lo[a] > hi[a]) return false;
+    return true;
+  }
+  bool contains(const Vec& p) const {
+    for (int a = 0; a < 3; ++a)
+      if (p[a] < lo[a] || p[a] > hi[a]) return false;
+    return true;
+  }
+  Bounds intersect(const Bounds& o) const {
+    Bounds b;
+    for (int a = 0; a < 3; ++a) {
+      b.lo[a] = std::max(lo[a], o.lo[a]);
+      b.hi[a] = std::min(hi[a], o.hi[a]);
+    }
+    return b;
+  }
+};
+
+Bounds bounds_of(std::span<const double> xyz) {
+  Bounds b;
+  for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) b.add({xyz[i], xyz[i + 1], xyz[i + 2]});
+  return b;
+}
+
+Bounds triangle_bounds(const Surface& s, std::size_t t, const Vec& shift) {
+  Bounds b;
+  for (int k = 0; k < 3; ++k) {
+    Vec p = node(s.xyz, s.triangles[3 * t + std::size_t(k)]);
+    for (int a = 0; a < 3; ++a) p[a] += shift[a];
+    b.add(p);
+  }
+  return b;
+}
+
+/// +1 when the surface's triangles wind outward (positive enclosed volume), else -1.
+double orientation(const Surface& s) {
+  double v = 0.0;
+  for (std::size_t t = 0; t + 2 < s.triangles.size(); t += 3) {
+    const Vec p0 = node(s.xyz, s.triangles[t]), p1 = node(s.xyz, s.triangles[t + 1]),
+              p2 = node(s.xyz, s.triangles[t + 2]);
+    v += dot(p0, cross(p1, p2));
+  }
+  return v >= 0.0 ? 1.0 : -1.0;
+}
+
+/// Where one lattice line crosses one triangle.
+struct Hit {
+  std::int64_t u, v;  ///< the line
+  double s;           ///< along it, in links (w(x) = x . c / |c|^2 in the lattice frame)
+  int body;           ///< 0: the pair's a, 1: its b
+  std::int32_t triangle;
+  double xi, eta;  ///< barycentric of the triangle's second and third node
+  bool exits;      ///< travelling along +c, the line leaves the body here
+  Vec point;       ///< solver frame (b: shifted to its image)
+};
+
+/// Appends the crossings of the lattice lines of family f with triangle t of s (shifted).
+void rasterise(const Surface& s, std::size_t t, const Vec& shift, double sign, int body,
+               const LineFamily& f, const Bounds& keep, std::vector<Hit>& out) {
+  Vec p[3];
+  for (int k = 0; k < 3; ++k) {
+    p[k] = node(s.xyz, s.triangles[3 * t + std::size_t(k)]);
+    for (int a = 0; a < 3; ++a) p[k][a] += shift[a];
+  }
+  // The lattice frame has node (i, j, k) at (i, j, k): the solver's less 1/2.
+  double u[3], v[3];
+  for (int k = 0; k < 3; ++k) {
+    const Vec q{p[k][0] - 0.5, p[k][1] - 0.5, p[k][2] - 0.5};
+    u[k] = dot(f.u, q);
+    v[k] = dot(f.v, q);
+  }
+  const double det = (u[1] - u[0]) * (v[2] - v[0]) - (u[2] - u[0]) * (v[1] - v[0]);
+  if (std::abs(det) < 1e-14) return;  // the triangle is parallel to the lines
+  const Vec n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+  const bool exits = sign * dot(f.c, n) > 0.0;
+  const auto u_lo = std::int64_t(std::ceil(std::min({u[0], u[1], u[2]})));
+  const auto u_hi = std::int64_t(std::floor(std::max({u[0], u[1], u[2]})));
+  const auto v_lo = std::int64_t(std::ceil(std::min({v[0], v[1], v[2]})));
+  const auto v_hi = std::int64_t(std::floor(std::max({v[0], v[1], v[2]})));
+  const double c2 = dot(f.c, Vec{double(f.c[0]), double(f.c[1]), double(f.c[2])});
+  for (std::int64_t iu = u_lo; iu <= u_hi; ++iu)
+    for (std::int64_t iv = v_lo; iv <= v_hi; ++iv) {
+      const double du = double(iu) - u[0], dv = double(iv) - v[0];
+      const double xi = (du * (v[2] - v[0]) - (u[2] - u[0]) * dv) / det;
+      const double eta = ((u[1] - u[0]) * dv - du * (v[1] - v[0])) / det;
+      constexpr double eps = 1e-12;
+      if (xi < -eps || eta < -eps || xi + eta > 1.0 + eps) continue;
+      Vec x;
+      for (int a = 0; a < 3; ++a) x[a] = (1.0 - xi - eta) * p[0][a] + xi * p[1][a] + eta * p[2][a];
+      if (!keep.contains(x)) continue;
+      const Vec q{x[0] - 0.5, x[1] - 0.5, x[2] - 0.5};
+      out.push_back({iu, iv, dot(f.c, q) / c2, body, std::int32_t(t), xi, eta, exits, x});
+    }
+}
+
+Vec velocity_at(const Surface& s, const Crossing& c) {
+  const std::size_t t = 3 * std::size_t(c.triangle);
+  const double w[3] = {1.0 - c.xi - c.eta, c.xi, c.eta};
+  Vec u{0, 0, 0};
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a)
+      u[a] += w[k] * s.velocity[3 * std::size_t(s.triangles[t + std::size_t(k)]) + std::size_t(a)];
+  return u;
+}
+
+Vec unit_normal(const Surface& s, std::int32_t t, double sign) {
+  const std::size_t k = 3 * std::size_t(t);
+  const Vec p0 = node(s.xyz, s.triangles[k]), p1 = node(s.xyz, s.triangles[k + 1]),
+            p2 = node(s.xyz, s.triangles[k + 2]);
+  Vec n = cross(sub(p1, p0), sub(p2, p0));
+  const double l = norm(n);
+  for (double& x : n) x *= sign / l;
+  return n;
+}
+
+std::string body_name(std::size_t b, std::size_t bodies, const Box& box) {
+  if (b < bodies) return "particle " + std::to_string(b);
+  const Wall& w = box.walls[b - bodies];
+  return std::string("the ") + char('x' + w.axis) + (w.side == 0 ? "_low" : "_high") + " wall";
+}
+
+}  // namespace
+
+struct NearContact::Pair {
+  std::size_t a, b;
+  Vec shift;  ///< b's image: b's coordinates + shift
+};
+
+NearContact::NearContact(ContactSettings settings, Box box, double viscosity, double velocity_scale,
+                         const std::vector<std::span<const std::int32_t>>& topologies)
+    : settings_(settings),
+      box_(std::move(box)),
+      viscosity_(viscosity),
+      velocity_scale_(settings.velocity_scale > 0.0 ? settings.velocity_scale : velocity_scale) {
+  bodies_ = topologies.size();
+  neighbours_.resize(bodies_);
+  for (std::size_t p = 0; p < bodies_; ++p) {
+    const auto& tri = topologies[p];
+    const std::size_t T = tri.size() / 3;
+    std::map<std::pair<std::int32_t, std::int32_t>, std::int32_t> edge;
+    neighbours_[p].assign(T, {-1, -1, -1});
+    for (std::size_t t = 0; t < T; ++t)
+      for (int k = 0; k < 3; ++k) {
+        std::int32_t i = tri[3 * t + std::size_t(k)], j = tri[3 * t + std::size_t((k + 1) % 3)];
+        if (i > j) std::swap(i, j);
+        const auto [it, fresh] = edge.emplace(std::pair{i, j}, std::int32_t(t));
+        if (fresh) continue;
+        const auto other = std::size_t(it->second);
+        for (auto& slot : neighbours_[p][t])
+          if (slot < 0) {
+            slot = std::int32_t(other);
+            break;
+          }
+        for (auto& slot : neighbours_[p][other])
+          if (slot < 0) {
+            slot = std::int32_t(t);
+            break;
+          }
+      }
+  }
+}
+
+double NearContact::contact_scale(double radius) const {
+  return 6.0 * std::numbers::pi * viscosity_ * radius * velocity_scale_;
+}
+
+double NearContact::curvature(std::size_t p, const Surface& s, std::int32_t t) const {
+  // lambda = (1/N) sum |dT/ds| over the N = 3 neighbours: along s (centroid to centroid) the
+  // tangent turns by the angle between the two normals.
+  auto centroid = [&](std::int32_t e) {
+    Vec c{0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      const Vec x = node(s.xyz, s.triangles[3 * std::size_t(e) + std::size_t(k)]);
+      for (int a = 0; a < 3; ++a) c[a] += x[a] / 3.0;
+    }
+    return c;
+  };
+  const Vec c0 = centroid(t), n0 = unit_normal(s, t, 1.0);
+  double sum = 0.0;
+  int n = 0;
+  for (std::int32_t e : neighbours_[p][std::size_t(t)]) {
+    if (e < 0) continue;
+    const Vec n1 = unit_normal(s, e, 1.0);
+    const double angle = std::atan2(norm(cross(n0, n1)), dot(n0, n1));
+    sum += angle / norm(sub(centroid(e), c0));
+    ++n;
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+Vec NearContact::link_force(const std::array<int, 3>& c, double g, const Vec& u_ab, double lambda,
+                            double R, const Vec& n_a, double* lubrication, double* contact) const {
+  const double c2 = double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  const double len = std::sqrt(c2);
+  const Vec e{c[0] / len, c[1] / len, c[2] / len};
+  const double g_c = settings_.cutoff_over_radius * R;
+  const double gl = std::max(g, g_c);
+  // (2.16), lubrication: a dashpot along the link, resisting approach and separation alike.
+  const double lub = 3.0 * settings_.q_bar * viscosity_ / (2.0 * c2 * lambda) *
+                     (1.0 / (gl * gl) - 1.0 / c2) * dot(c, u_ab);
+  double con = 0.0;
+  if (g < g_c) {
+    double phi = 1.0;
+    if (settings_.friction != 1.0) {
+      // (2.18): S_T the unit tangential part of the approach velocity.
+      const double un = dot(u_ab, n_a);
+      Vec t{u_ab[0] - un * n_a[0], u_ab[1] - un * n_a[1], u_ab[2] - un * n_a[2]};
+      const double tl = norm(t);
+      if (tl > 1e-14 * std::max(1.0, norm(u_ab))) {
+        for (double& x : t) x /= tl;
+        const double den = dot(n_a, e) + dot(t, e);
+        if (den > 0.1) phi = (dot(n_a, e) + settings_.friction * dot(t, e)) / den;
+      }
+    }
+    con = contact_scale(R) * std::exp((g_c - g) / (settings_.length_over_radius * R)) * phi;
+  }
+  if (lubrication) *lubrication = lub;
+  if (contact) *contact = con;
+  const double f = -(lub + con);
+  return {f * e[0], f * e[1], f * e[2]};
+}
+
+double NearContact::sign_of(const std::vector<Surface>& bodies, std::size_t p) {
+  if (orientation_[p] == 0.0) orientation_[p] = orientation(bodies[p]);
+  return orientation_[p];
+}
+
+const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>& bodies,
+                                                      long step) {
+  links_.clear();
+  summary_ = ContactSummary{};
+  if (!settings_.enabled) return links_;
+  if (bodies.size() != bodies_)
+    throw std::logic_error("NearContact: " + std::to_string(bodies.size()) + " surfaces for " +
+                           std::to_string(bodies_) + " bodies");
+  orientation_.assign(bodies_, 0.0);
+  std::vector<Pair> pairs;
+  find_pairs(bodies, pairs);
+  for (const Pair& pair : pairs) link_pair(bodies, pair, step);
+  for (std::size_t p = 0; p < bodies_; ++p)
+    for (std::size_t w = 0; w < box_.walls.size(); ++w) link_wall(bodies, p, w, step);
+  return links_;
+}
+
+Vec NearContact::total_force(std::size_t p) const {
+  Vec f{0, 0, 0};
+  for (const ContactLink& l : links_)
+    for (int a = 0; a < 3; ++a) {
+      if (l.a == p) f[a] += l.force[a];
+      if (l.b == p) f[a] -= l.force[a];
+    }
+  return f;
+}
+
+void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pair>& pairs) const {
+  // A cell list over the bodies' boxes: cells as wide as the widest box grown by a link on each
+  // side, a body in the cell of its box's centre, pairs from the 27 cells around; the cost grows
+  // with the number of bodies, not with its square.
+  std::vector<Bounds> b(bodies.size());
+  double h = 0.0;
+  for (std::size_t p = 0; p < bodies.size(); ++p) {
+    b[p] = bounds_of(bodies[p].xyz).grown(kLink);
+    for (int a = 0; a < 3; ++a) h = std::max(h, b[p].hi[a] - b[p].lo[a]);
+  }
+  if (bodies.size() < 2 || h <= 0.0) return;
+  std::array<long, 3> m{1, 1, 1};
+  std::array<bool, 3> wrap{false, false, false};
+  Vec lo{1e300, 1e300, 1e300};
+  for (const auto& x : b)
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], 0.5 * (x.lo[a] + x.hi[a]));
+  for (int a = 0; a < 3; ++a) {
+    wrap[a] = box_.periodic[a] && box_.n[a] > 0;
+    if (wrap[a]) {
+      m[a] = std::max(1L, long(double(box_.n[a]) / h));
+      lo[a] = 0.0;
+    } else {
+      double hi = -1e300;
+      for (const auto& x : b) hi = std::max(hi, 0.5 * (x.lo[a] + x.hi[a]));
+      m[a] = std::max(1L, long((hi - lo[a]) / h) + 1);
+    }
+  }
+  auto cell_of = [&](const Bounds& x) {
+    std::array<long, 3> c{};
+    for (int a = 0; a < 3; ++a) {
+      double v = 0.5 * (x.lo[a] + x.hi[a]) - lo[a];
+      const double width = wrap[a] ? double(box_.n[a]) / double(m[a]) : h;
+      if (wrap[a]) v -= double(box_.n[a]) * std::floor(v / double(box_.n[a]));
+      c[a] = std::clamp(long(v / width), 0L, m[a] - 1);
+    }
+    return c;
+  };
+  std::vector<std::vector<std::size_t>> cells(std::size_t(m[0] * m[1] * m[2]));
+  std::vector<std::array<long, 3>> where(bodies.size());
+  for (std::size_t p = 0; p < bodies.size(); ++p) {
+    where[p] = cell_of(b[p]);
+    cells[std::size_t(where[p][0] + m[0] * (where[p][1] + m[1] * where[p][2]))].push_back(p);
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> candidates;
+  for (std::size_t p = 0; p < bodies.size(); ++p)
+    for (long dz = -1; dz <= 1; ++dz)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dx = -1; dx <= 1; ++dx) {
+          std::array<long, 3> c{where[p][0] + dx, where[p][1] + dy, where[p][2] + dz};
+          bool inside = true;
+          for (int a = 0; a < 3; ++a) {
+            if (wrap[a]) c[a] = (c[a] % m[a] + m[a]) % m[a];
+            inside = inside && c[a] >= 0 && c[a] < m[a];
+          }
+          if (!inside) continue;
+          for (std::size_t q : cells[std::size_t(c[0] + m[0] * (c[1] + m[1] * c[2]))])
+            if (q > p) candidates.emplace_back(p, q);
+        }
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  for (const auto& [p, q] : candidates) {
+    // Every image of q whose grown box meets p's (one box length either way on periodic axes).
+    for (int ix = -1; ix <= 1; ++ix)
+      for (int iy = -1; iy <= 1; ++iy)
+        for (int iz = -1; iz <= 1; ++iz) {
+          const int image[3] = {ix, iy, iz};
+          Vec shift{0, 0, 0};
+          bool ok = true;
+          for (int a = 0; a < 3; ++a) {
+            if (image[a] != 0 && !wrap[a]) ok = false;
+            shift[a] = double(image[a]) * double(box_.n[a]);
+          }
+          if (ok && b[p].meets(b[q].shifted(shift))) pairs.push_back({p, q, shift});
+        }
+  }
+}
+
+void NearContact::add_link(const std::vector<Surface>& bodies, ContactLink l, const Vec& u_ab,
+                           double lambda, double R, const Vec& n_a) {
+  l.force = link_force(l.c, l.gap, u_ab, lambda, R, n_a, &l.lubrication, &l.contact);
+  ++summary_.links;
+  if (l.contact != 0.0) ++summary_.contact_links;
+  if (l.gap < summary_.min_gap) {
+    summary_.min_gap = l.gap;
+    summary_.min_a = l.a;
+    summary_.min_b = l.b;
+  }
+  (void)bodies;
+  links_.push_back(l);
+}
+
+void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step) {
+  const Surface &A = bodies[pair.a], &B = bodies[pair.b];
+  const Vec zero{0, 0, 0};
+  const Bounds keep =
+      bounds_of(A.xyz).grown(kLink).intersect(bounds_of(B.xyz).shifted(pair.shift).grown(kLink));
+  for (int a = 0; a < 3; ++a)
+    if (keep.lo[a] > keep.hi[a]) return;
+  ++summary_.pairs;
+  std::vector<std::size_t> ta, tb;
+  for (std::size_t t = 0; t < A.triangles.size() / 3; ++t)
+    if (triangle_bounds(A, t, zero).meets(keep)) ta.push_back(t);
+  for (std::size_t t = 0; t < B.triangles.size() / 3; ++t)
+    if (triangle_bounds(B, t, pair.shift).meets(keep)) tb.push_back(t);
+  if (ta.empty() || tb.empty()) return;
+  const double sa = sign_of(bodies, pair.a), sb = sign_of(bodies, pair.b);
+  std::vector<Hit> hits;
+  for (const LineFamily& f : kFamilies) {
+    hits.clear();
+    for (std::size_t t : ta) rasterise(A, t, zero, sa, 0, f, keep, hits);
+    for (std::size_t t : tb) rasterise(B, t, pair.shift, sb, 1, f, keep, hits);
+    std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
+      return std::tie(x.u, x.v, x.s) < std::tie(y.u, y.v, y.s);
+    });
+    const double len = std::sqrt(double(f.c[0] * f.c[0] + f.c[1] * f.c[1] + f.c[2] * f.c[2]));
+    for (std::size_t k = 0; k + 1 < hits.size(); ++k) {
+      const Hit &h0 = hits[k], &h1 = hits[k + 1];
+      if (h0.u != h1.u || h0.v != h1.v || h0.body == h1.body) continue;
+      const double gap = (h1.s - h0.s) * len;
+      if (!h0.exits || h1.exits) {
+        // Between the two crossings the line is inside one body while it crosses the other.
+        if (gap > 1e-9)
+          throw NumericalInstability(
+              "particle overlap", step,
+              "particles " + std::to_string(pair.a) + " and " + std::to_string(pair.b),
+              "their surfaces cross each other by " + std::to_string(gap) +
+                  " lattice units along a lattice line near (" + std::to_string(h0.point[0]) +
+                  ", " + std::to_string(h0.point[1]) + ", " + std::to_string(h0.point[2]) +
+                  "): the near-contact forces did not keep them apart; lower the velocity scale "
+                  "of the scene, raise contact.velocity_scale, or shorten the step");
+        continue;
+      }
+      if (gap >= len) continue;
+      const Hit& on_a = h0.body == 0 ? h0 : h1;
+      const Hit& on_b = h0.body == 0 ? h1 : h0;
+      ContactLink l;
+      l.a = std::uint32_t(pair.a);
+      l.b = std::uint32_t(pair.b);
+      const int s = h0.body == 0 ? 1 : -1;
+      l.c = {s * f.c[0], s * f.c[1], s * f.c[2]};
+      l.gap = gap;
+      l.on_a = {on_a.triangle, on_a.xi, on_a.eta};
+      l.on_b = {on_b.triangle, on_b.xi, on_b.eta};
+      const Vec ua = velocity_at(A, l.on_a), ub = velocity_at(B, l.on_b);
+      const double lambda = std::max(
+          0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
+          1.0 / (A.radius + B.radius));
+      add_link(bodies, l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
+               unit_normal(A, on_a.triangle, sa));
+    }
+  }
+}
+
+void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w,
+                            long step) {
+  const Surface& S = bodies[p];
+  const Wall& W = box_.walls[w];
+  const int A = W.axis;
+  const Bounds bp = bounds_of(S.xyz);
+  const double clearance = W.side == 0 ? bp.lo[A] - W.position : W.position - bp.hi[A];
+  if (clearance >= kLink) return;
+  ++summary_.pairs;
+  const std::size_t wall_id = bodies_ + w;
+  if (clearance < 0.0)
+    throw NumericalInstability(
+        "wall overlap", step,
+        "particle " + std::to_string(p) + " and " + body_name(wall_id, bodies_, box_),
+        "the surface reaches " + std::to_string(-clearance) +
+            " lattice units through the wall: the near-contact forces did "
+            "not hold it off; lower the scene's speed or shorten the step");
+  Bounds keep = bp.grown(kLink);
+  keep.lo[A] = W.side == 0 ? W.position : W.position - kLink;
+  keep.hi[A] = W.side == 0 ? W.position + kLink : W.position;
+  const Vec zero{0, 0, 0};
+  std::vector<std::size_t> tris;
+  for (std::size_t t = 0; t < S.triangles.size() / 3; ++t)
+    if (triangle_bounds(S, t, zero).meets(keep)) tris.push_back(t);
+  const double sign = sign_of(bodies, p);
+  std::vector<Hit> hits;
+  for (const LineFamily& f : kFamilies) {
+    if (f.c[A] == 0) continue;
+    hits.clear();
+    for (std::size_t t : tris) rasterise(S, t, zero, sign, 0, f, keep, hits);
+    std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
+      return std::tie(x.u, x.v, x.s) < std::tie(y.u, y.v, y.s);
+    });
+    // The direction along the line (+1: along +c) that heads for the wall.
+    const int toward = (W.side == 0) == (f.c[A] < 0) ? 1 : -1;
+    const double len = std::sqrt(double(f.c[0] * f.c[0] + f.c[1] * f.c[1] + f.c[2] * f.c[2]));
+    for (std::size_t k = 0; k < hits.size();) {
+      std::size_t e = k;
+      while (e < hits.size() && hits[e].u == hits[k].u && hits[e].v == hits[k].v) ++e;
+      const Hit& h = toward > 0 ? hits[e - 1] : hits[k];
+      k = e;
+      const bool exits = toward > 0 ? h.exits : !h.exits;
+      const double gap = std::abs(W.position - h.point[A]) / std::abs(double(f.c[A])) * len;
+      if (!exits) {
+        if (gap > 1e-9)
+          throw NumericalInstability(
+              "wall overlap", step,
+              "particle " + std::to_string(p) + " and " + body_name(wall_id, bodies_, box_),
+              "a lattice line near (" + std::to_string(h.point[0]) + ", " +
+                  std::to_string(h.point[1]) + ", " + std::to_string(h.point[2]) +
+                  ") meets the wall inside the particle: the surface is through the wall");
+        continue;
+      }
+      if (gap >= len) continue;
+      ContactLink l;
+      l.a = std::uint32_t(p);
+      l.b = std::uint32_t(wall_id);
+      l.c = {toward * f.c[0], toward * f.c[1], toward * f.c[2]};
+      l.gap = gap;
+      l.on_a = {h.triangle, h.xi, h.eta};
+      const Vec u = velocity_at(S, l.on_a);
+      const double lambda = std::max(0.5 * curvature(p, S, h.triangle), 0.5 / S.radius);
+      add_link(bodies, l, sub(u, W.velocity), lambda, S.radius, unit_normal(S, h.triangle, sign));
+    }
+  }
+}
+
+}  // namespace lbfea::coupling::contact

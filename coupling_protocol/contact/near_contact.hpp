@@ -1,0 +1,165 @@
+// Near-contact forces between particle surfaces and walls, link-wise (paper section 2.5,
+// (2.16)-(2.18)). Shared by both solvers: the solid adds them to its loads and iterates them to
+// t + 1 inside its step (2.19); the fluid's prescribed-motion runs add them to the measured force.
+//
+// Geometry. A near-contact link is a gap along a lattice line: on the line through a lattice node
+// in a D3Q19 direction c_i, a crossing of body a's surface followed, less than one link length
+// |c_i| further on, by a crossing of body b's surface (or a wall plane) with no crossing between.
+// g is that distance (lattice units), measured between the crossings of the FE triangles (not of
+// ideal shapes: the mesh's roughness is in it, as the paper says). Every lattice line counts,
+// whether or not a lattice node lies inside the gap: the force is then continuous as a node enters
+// or leaves the gap. (The paper's wording, "links connecting approaching surfaces", does not say;
+// counting only the node-free gaps multiplies each line by (1 - g/|c|), which changes the force
+// by less than the q-bar calibration's spread at the gaps where the model matters, g < 0.5.)
+// Each gap is counted once (from the body with the lower id; walls come after every particle).
+//
+// Force on a (b gets the opposite), along the unit link direction e = c_i/|c_i| from a to b:
+//   lubrication  -(3 qbar mu / (2 |c|^2 lambda)) (1/max(g, g_c)^2 - 1/|c|^2) (U_app . c_i) e
+//   contact      -A_c exp((g_c - g)/sigma_c) phi e                              when g < g_c
+// U_app = u_a - u_b at the two crossings (barycentric in the nodal velocities); mu = rho nu. The
+// paper writes U_app . e_{sigma i}; we read e_{sigma i} as the lattice vector c_i and the force as
+// acting along the link's unit direction. For two spheres closing along a lattice axis this
+// reading sums over the lattice to qbar sum_i cos^5(theta_i) = 0.6 x 1.707 = 1.024 times Cox's
+// leading-order force (3.3); reading e as the unit vector gives 0.90, reading both as c_i 1.20
+// (test NearContact.LinkSumReproducesCoxForSpheresAlongAnAxis tells them apart). The model is not
+// isotropic: along a face diagonal the same sum is 0.887, along a body diagonal 0.769 (test
+// NearContact.LatticeAnisotropy); the paper's figure 9 is along an axis.
+// lambda: the mean of the two surfaces' local curvatures at the crossings (a wall's is 0), each the
+// paper's mean |dT/ds| over the crossed triangle's three neighbours (angle between the normals
+// over the distance between the centroids), so that for two spheres of radius R lambda = 1/R and
+// for a sphere and a plane 1/(2R): the Reynolds film of either then gives (3.3)'s 6 pi mu R_eff^2
+// U / g. Floored at 1/(R_a + R_b) (R_wall = R_a) so that two nearly flat faces (a red cell's)
+// give a finite force: this floor is ours, not the paper's.
+// phi (2.18): ((S_N + mu_SF S_T) . e) / ((S_N + S_T) . e), S_N a's unit normal at its crossing,
+// S_T the unit tangential part of U_app (0 when U_app is normal); mu_SF = 1 gives phi = 1. Where
+// the denominator is below 0.1 (a link almost in the tangent plane) phi = 1 is used.
+// A_c = 6 pi mu R U_scale with R = min(R_a, R_b) (the wall's R is the particle's).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "coupling_protocol/case/case_file.hpp"
+#include "coupling_protocol/interface/region.hpp"
+
+namespace lbfea::coupling::contact {
+
+using Vec = std::array<double, 3>;
+
+/// The near-contact model's parameters (case section [contact]).
+struct ContactSettings {
+  bool enabled = false;
+  double q_bar = 0.6;                ///< Ding & Aidun (2003)
+  double cutoff_over_radius = 0.02;  ///< g_c / R (paper 3.4: 0.02 R)
+  double length_over_radius = 0.02;  ///< sigma_c / R (paper 3.4: 0.02 R)
+  double velocity_scale = 0.0;       ///< U of A_c = 6 pi mu R U; 0 = the scene's (see below)
+  double friction = 1.0;             ///< mu_SF of (2.18); 1 = no adjustment (phi = 1)
+  double tolerance = 1e-6;           ///< t + 1 iteration: |F_k - F_{k-1}| <= tol |F_k|
+  std::int64_t max_iterations = 50;  ///< t + 1 iteration: most re-solves per step
+};
+
+/// Adds the optional [contact] section to a schema.
+void add_contact_section(Schema& schema);
+/// The [contact] settings (defaults when absent).
+ContactSettings read_contact(const Case& c);
+
+/// One body's surface now: lab frame, the fluid's frame (node i at i + 1/2), lattice units.
+struct Surface {
+  std::span<const double> xyz;       ///< 3 per node
+  std::span<const double> velocity;  ///< 3 per node
+  std::span<const std::int32_t> triangles;
+  double radius = 1.0;  ///< equivalent radius (volume), for the floor and A_c
+};
+
+/// A wall face of the box: the plane x_axis = position (0 or n), moving with `velocity`.
+struct Wall {
+  int axis = 1;
+  int side = 0;  ///< 0: the low face (fluid above), 1: the high face
+  double position = 0.0;
+  Vec velocity{0.0, 0.0, 0.0};
+};
+
+/// The box the bodies live in: periodic axes give images, the walls are surfaces too.
+struct Box {
+  std::array<long, 3> n{0, 0, 0};
+  std::array<bool, 3> periodic{true, true, true};
+  std::vector<Wall> walls;
+  /// Walls at the non-periodic faces of `region`'s box, at rest unless `velocity` gives one
+  /// per face (index 2 axis + side).
+  static Box from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity = {});
+};
+
+/// Where a gap ends on one body: the crossed triangle and the barycentric crossing (xi, eta) of
+/// its second and third node; for a wall, triangle = -1.
+struct Crossing {
+  std::int32_t triangle = -1;
+  double xi = 0.0, eta = 0.0;
+};
+
+/// One near-contact link.
+struct ContactLink {
+  std::uint32_t a = 0, b = 0;     ///< bodies; b >= bodies: wall b - bodies
+  std::array<int, 3> c{0, 0, 0};  ///< the lattice vector, from a to b
+  double gap = 0.0;
+  Crossing on_a, on_b;
+  Vec force{0.0, 0.0, 0.0};                 ///< on a (b: the opposite)
+  double lubrication = 0.0, contact = 0.0;  ///< magnitudes of the two parts
+};
+
+/// What one evaluation found.
+struct ContactSummary {
+  std::int64_t pairs = 0;          ///< body pairs (and body-wall pairs) within a link length
+  std::int64_t links = 0;          ///< gaps shorter than their link
+  std::int64_t contact_links = 0;  ///< of them, g < g_c
+  double min_gap = 1e300;          ///< over the links; 1e300 with none
+  std::uint32_t min_a = 0, min_b = 0;
+};
+
+class NearContact {
+ public:
+  /// `viscosity` mu (lattice units); `velocity_scale` the scene's U when settings give none.
+  /// `topologies`: each body's triangles (fixed for a run; their neighbours are found once).
+  NearContact(ContactSettings settings, Box box, double viscosity, double velocity_scale,
+              const std::vector<std::span<const std::int32_t>>& topologies);
+
+  /// The near-contact links of the bodies now, with their forces. Throws NumericalInstability
+  /// "particle overlap" when two surfaces cross each other along a lattice line.
+  const std::vector<ContactLink>& evaluate(const std::vector<Surface>& bodies, long step);
+  const ContactSummary& summary() const { return summary_; }
+  const ContactSettings& settings() const { return settings_; }
+  double contact_scale(double radius) const;  ///< A_c for a pair whose R is `radius`
+
+  /// Total force on body p of the last evaluation (walls excluded).
+  Vec total_force(std::size_t p) const;
+
+  /// The force law alone (for tests): force on a for a gap g along lattice vector c, approach
+  /// velocity u_ab = u_a - u_b, curvature lambda, R of the pair, a's unit normal n_a.
+  Vec link_force(const std::array<int, 3>& c, double g, const Vec& u_ab, double lambda, double R,
+                 const Vec& n_a, double* lubrication = nullptr, double* contact = nullptr) const;
+
+  /// Local curvature (the paper's lambda) of body p's triangle t on its surface s now.
+  double curvature(std::size_t p, const Surface& s, std::int32_t t) const;
+
+ private:
+  struct Pair;
+  void find_pairs(const std::vector<Surface>& bodies, std::vector<Pair>& pairs) const;
+  void link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step);
+  void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step);
+  void add_link(const std::vector<Surface>& bodies, ContactLink l, const Vec& u_ab, double lambda,
+                double R, const Vec& n_a);
+  double sign_of(const std::vector<Surface>& bodies, std::size_t p);
+
+  ContactSettings settings_;
+  Box box_;
+  double viscosity_, velocity_scale_;
+  std::vector<std::vector<std::array<std::int32_t, 3>>> neighbours_;  ///< per body, per triangle
+  std::vector<ContactLink> links_;
+  std::vector<double> orientation_;  ///< per body: +1 outward winding, -1 inward, 0 not yet known
+  ContactSummary summary_;
+  std::size_t bodies_ = 0;
+};
+
+}  // namespace lbfea::coupling::contact

@@ -1,0 +1,334 @@
+// The near-contact model of paper 2.5 (coupling_protocol/contact/near_contact.hpp) on ideal shapes:
+// the force law (2.16) term by term, the local curvature, and the link sum over the lattice
+// against the leading-order lubrication force of two spheres (Cox 1974, paper (3.3)) and of a
+// sphere and a plane (Brenner 1961 / Cox & Brenner 1967). These are geometry only: no fluid, the
+// surfaces are fine icospheres (fluid_lbm/particle/icosphere.hpp) moved by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "coupling_protocol/contact/near_contact.hpp"
+#include "coupling_protocol/errors/errors.hpp"
+#include "fluid_lbm/particle/icosphere.hpp"
+
+using namespace lbfea;
+using coupling::contact::Box;
+using coupling::contact::ContactSettings;
+using coupling::contact::NearContact;
+using coupling::contact::Surface;
+using coupling::contact::Vec;
+
+namespace {
+
+constexpr double kMu = 1.0 / 6.0;  // tau = 1
+constexpr double kPi = std::numbers::pi;
+
+struct Body {
+  fluid::TriangleMesh mesh;
+  std::vector<double> velocity;
+  double radius;
+  Body(int level, double R, Vec centre, Vec u)
+      : mesh(fluid::icosphere(level, R, centre)), radius(R) {
+    for (std::size_t i = 0; i < mesh.node_count(); ++i)
+      velocity.insert(velocity.end(), u.begin(), u.end());
+  }
+  Surface surface() const { return {mesh.xyz, velocity, mesh.triangles, radius}; }
+};
+
+ContactSettings lubrication_only() {
+  ContactSettings s;
+  s.enabled = true;
+  s.cutoff_over_radius = 1e-6;  // no capping and no contact at the gaps tested
+  return s;
+}
+
+/// Quasi-random points of the unit cube (Halton, bases 2, 3, 5): where the contact point sits
+/// relative to the lattice.
+Vec halton(int i) {
+  auto h = [](int n, int b) {
+    double f = 1.0, r = 0.0;
+    for (; n > 0; n /= b) {
+      f /= b;
+      r += f * (n % b);
+    }
+    return r;
+  };
+  return {h(i + 1, 2), h(i + 1, 3), h(i + 1, 5)};
+}
+
+/// Mean over `samples` lattice offsets of the force along `axis` (unit) between two level-`level`
+/// icospheres of radius R at gap h (between their nodes' spheres) closing at relative speed V
+/// along `axis`; with `plane`, one sphere and the wall y = 0 (axis -y).
+double mesh_force(const Vec& axis, double R, double h, double V, int samples, int level,
+                  bool plane = false) {
+  const fluid::TriangleMesh m = fluid::icosphere(level, R, {0, 0, 0});
+  std::vector<double> xa(m.xyz.size()), xb(m.xyz.size()), ua(m.xyz.size()), ub(m.xyz.size());
+  for (std::size_t i = 0; i < m.node_count(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      ua[3 * i + k] = 0.5 * V * axis[k] * (plane ? 2.0 : 1.0);
+      ub[3 * i + k] = -0.5 * V * axis[k];
+    }
+  const auto region = coupling::protocol::Region::whole({200, 200, 200}, {true, !plane, true});
+  std::vector<std::span<const std::int32_t>> topo{m.triangles};
+  if (!plane) topo.push_back(m.triangles);
+  NearContact nc(lubrication_only(), Box::from_region(region), kMu, 1.0, topo);
+  double sum = 0.0;
+  for (int i = 0; i < samples; ++i) {
+    const Vec o = halton(i);
+    for (std::size_t n = 0; n < m.node_count(); ++n)
+      for (int k = 0; k < 3; ++k) {
+        const double centre = plane ? (k == 1 ? R + h : 100.0 + o[k]) : 100.0 + o[k];
+        const double d = plane ? 0.0 : (R + 0.5 * h) * axis[k];
+        xa[3 * n + k] = m.xyz[3 * n + k] + centre - d;
+        xb[3 * n + k] = m.xyz[3 * n + k] + centre + d;
+      }
+    std::vector<Surface> bodies{{xa, ua, m.triangles, R}};
+    if (!plane) bodies.push_back({xb, ub, m.triangles, R});
+    nc.evaluate(bodies, 0);
+    const Vec fa = nc.total_force(0);
+    sum -= fa[0] * axis[0] + fa[1] * axis[1] + fa[2] * axis[2];  // along -axis: repulsive
+  }
+  return sum / samples;
+}
+
+/// The same link sum for ideal spheres (or an ideal sphere and a plane), by quadrature instead of
+/// a lattice: every lattice line of each D3Q19 family is a ray through both bodies (exact
+/// intersections), |c| lines per unit area across the family's direction, lambda = 1/R (1/(2R)
+/// with the plane) exactly. The continuum limit of what the lattice samples, free of facets and of
+/// where the contact sits in the cell. Sphere a at -(R + h/2) axis, b at +(R + h/2) axis (or the
+/// plane through (h/2) axis, normal axis); u_a - u_b = V axis.
+double ideal_force(const Vec& axis, double R, double h, double V, bool plane, double step = 0.01) {
+  const int fam[9][3] = {{1, 0, 0}, {0, 1, 0},  {0, 0, 1}, {1, 1, 0}, {1, -1, 0},
+                         {1, 0, 1}, {1, 0, -1}, {0, 1, 1}, {0, 1, -1}};
+  double total = 0.0;
+  for (const auto& c : fam) {
+    const double len = std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+    Vec e{c[0] / len, c[1] / len, c[2] / len};
+    double ce = e[0] * axis[0] + e[1] * axis[1] + e[2] * axis[2];
+    if (std::abs(ce) < 1e-12) continue;
+    const double s = ce > 0 ? 1.0 : -1.0;  // orient the line from a to b
+    for (double& x : e) x *= s;
+    ce *= s;
+    // An orthonormal frame (p, q) across e.
+    Vec p = std::abs(e[0]) < 0.9 ? Vec{1, 0, 0} : Vec{0, 1, 0};
+    const double pe = p[0] * e[0] + p[1] * e[1] + p[2] * e[2];
+    for (int k = 0; k < 3; ++k) p[k] -= pe * e[k];
+    const double pl = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (double& x : p) x /= pl;
+    const Vec q{e[1] * p[2] - e[2] * p[1], e[2] * p[0] - e[0] * p[2], e[0] * p[1] - e[1] * p[0]};
+    const double d = R + 0.5 * h;
+    const double U = V * ce * len;  // U_app . c_i
+    const double K = 3 * 0.6 * kMu / (2 * len * len * (plane ? 0.5 / R : 1.0 / R));
+    const double span = std::sqrt(2.0 * R * (len + h)) + 1.0;
+    for (double y = -span; y <= span; y += step)
+      for (double z = -span; z <= span; z += step) {
+        double t_exit = 0, t_entry = 0;
+        bool ok = true;
+        for (int body = 0; body < (plane ? 1 : 2) && ok; ++body) {
+          const double sign = body == 0 ? -1.0 : 1.0;
+          Vec o;  // the line's origin relative to the sphere's centre
+          for (int k = 0; k < 3; ++k) o[k] = y * p[k] + z * q[k] - sign * d * axis[k];
+          const double b = o[0] * e[0] + o[1] * e[1] + o[2] * e[2];
+          const double disc = b * b - (o[0] * o[0] + o[1] * o[1] + o[2] * o[2] - R * R);
+          if (disc < 0) {
+            ok = false;
+            break;
+          }
+          if (body == 0)
+            t_exit = -b + std::sqrt(disc);
+          else
+            t_entry = -b - std::sqrt(disc);
+        }
+        if (!ok) continue;
+        if (plane) {
+          double oa = 0;
+          for (int k = 0; k < 3; ++k) oa += (y * p[k] + z * q[k]) * axis[k];
+          t_entry = (0.5 * h - oa) / ce;
+        }
+        const double g = t_entry - t_exit;
+        if (g <= 0 || g >= len) continue;
+        const double f = K * (1 / (g * g) - 1 / (len * len)) * U;
+        total += len * step * step * f * ce;  // |c| lines per unit area; the part along axis
+      }
+  }
+  return total;
+}
+
+Vec unit(Vec v) {
+  const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  return {v[0] / l, v[1] / l, v[2] / l};
+}
+
+}  // namespace
+
+// (2.16) term by term, by hand: the lubrication bracket, its cap below g_c, its zero at g = |c|,
+// the contact exponential below g_c with A_c = 6 pi mu R U, all repulsive when approaching and
+// along the link.
+TEST(NearContact, ForceLawTermByTerm) {
+  ContactSettings s;
+  s.enabled = true;
+  const double R = 10.0, U = 0.01, lambda = 0.1;
+  NearContact nc(s, Box{}, kMu, U, {});
+  const Vec n{1, 0, 0};
+  const Vec u{0.002, 0, 0};  // a moves towards b along +x
+  double lub = 0, con = 0;
+  // g = 0.5 along the x axis link: 3 qbar mu / (2 lambda) (1/g^2 - 1) U
+  Vec f = nc.link_force({1, 0, 0}, 0.5, u, lambda, R, n, &lub, &con);
+  const double expect = 3 * 0.6 * kMu / (2 * lambda) * (1 / 0.25 - 1) * 0.002;
+  EXPECT_NEAR(lub, expect, 1e-15);
+  EXPECT_EQ(con, 0.0);
+  EXPECT_NEAR(f[0], -expect, 1e-15);
+  EXPECT_EQ(f[1], 0.0);
+  // Zero at the link length; a diagonal link: |c|^2 = 2 and U . c_i.
+  nc.link_force({1, 1, 0}, std::sqrt(2.0), u, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(lub, 0.0, 1e-18);
+  f = nc.link_force({1, 1, 0}, 0.5, u, lambda, R, n, &lub, &con);
+  const double diag = 3 * 0.6 * kMu / (2 * 2 * lambda) * (1 / 0.25 - 0.5) * 0.002;
+  EXPECT_NEAR(lub, diag, 1e-15);
+  EXPECT_NEAR(f[0], -diag / std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(f[1], -diag / std::sqrt(2.0), 1e-15);
+  // Below g_c = 0.02 R = 0.2: lubrication capped at g_c, plus A_c exp((g_c - g)/sigma_c).
+  nc.link_force({1, 0, 0}, 0.1, u, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(lub, 3 * 0.6 * kMu / (2 * lambda) * (1 / 0.04 - 1) * 0.002, 1e-15);
+  EXPECT_NEAR(con, 6 * kPi * kMu * R * U * std::exp(0.1 / 0.2), 1e-15);
+  // Separating: lubrication resists (attractive), contact still repels.
+  nc.link_force({1, 0, 0}, 0.3, Vec{-0.002, 0, 0}, lambda, R, n, &lub, &con);
+  EXPECT_LT(lub, 0.0);
+}
+
+// The paper's lambda, mean |dT/ds| over the three neighbours, is 1/R on a sphere: on a level-4
+// icosphere of R = 10 (edge 0.8) every triangle within 3 % (the angle between two facet normals
+// over the centroid distance; the icosphere's triangles differ in size by up to 30 %, which sets
+// the spread), the mean within 1 %.
+TEST(NearContact, CurvatureOfASphereIsOneOverR) {
+  const Body a(4, 10.0, {20, 20, 20}, {0, 0, 0});
+  NearContact nc(lubrication_only(), Box{}, kMu, 1.0, {a.mesh.triangles});
+  double sum = 0, lo = 1e9, hi = 0;
+  const auto T = std::int32_t(a.mesh.triangles.size() / 3);
+  for (std::int32_t t = 0; t < T; ++t) {
+    const double k = nc.curvature(0, a.surface(), t) * 10.0;
+    sum += k;
+    lo = std::min(lo, k);
+    hi = std::max(hi, k);
+  }
+  EXPECT_NEAR(sum / T, 1.0, 0.01);
+  EXPECT_GT(lo, 0.97);
+  EXPECT_LT(hi, 1.03);
+}
+
+// Decides how (2.16) reads (e_{sigma i} = c_i in U_app . e, the force along the unit link): the
+// link sum for two ideal spheres closing along a lattice axis (quadrature over the lattice lines,
+// no mesh) tends, as h -> 0, to qbar sum_i cos^5 theta_i = 0.6 (1 + 4 / 2^2.5) = 1.0243 times
+// Cox's (3.3), 3 pi mu R^2 V / (2 h); at finite h the (1/g^2 - 1/|c|^2) bracket makes it
+// 1.0243 (1 - h)^2 to leading order. The other readings give 0.90 (e unit) and 1.20 (both c_i).
+// Along a face and a body diagonal the same sum is 0.6 (2 / 2^2.5 + 1 + 4 / 32) = 0.887 and
+// 0.6 (3 / 3^2.5 + 3 (2/3)^2.5) = 0.769: the model is anisotropic by this much (lbfea keeps the
+// paper's model and says so in docs/formulas.md); the paper's figure 9 is along an axis. A sphere
+// and a plane: lambda = 1/(2R), the same 1.0243 times 6 pi mu R^2 V / h. Tolerance 0.5 %: the
+// quadrature step (0.004) against a film 2 sqrt(R h) = 0.28 wide at h = 0.002.
+TEST(NearContact, LinkSumTendsToCoxAndItsAnisotropy) {
+  const double R = 10.0, V = 0.002, h = 0.002;
+  const double cox = 1.5 * kPi * kMu * R * R * V, brenner = 6 * kPi * kMu * R * R * V;
+  const double shrink = (1 - h) * (1 - h);
+  const double axis = h * ideal_force({1, 0, 0}, R, h, V, false, 0.004) / cox;
+  const double face = h * ideal_force(unit({1, 1, 0}), R, h, V, false, 0.004) / cox;
+  const double body = h * ideal_force(unit({1, 1, 1}), R, h, V, false, 0.004) / cox;
+  const double wall = h * ideal_force({0, -1, 0}, R, h, V, true, 0.004) / brenner;
+  std::printf(
+      "h F / Cox at h = %.3f: axis %.4f, face diagonal %.4f, body diagonal %.4f; "
+      "sphere-plane %.4f\n",
+      h, axis, face, body, wall);
+  EXPECT_NEAR(axis / shrink, 0.6 * (1 + 4 / std::pow(2.0, 2.5)), 0.005);
+  EXPECT_NEAR(face / shrink, 0.6 * (2 / std::pow(2.0, 2.5) + 1 + 4 / 32.0), 0.005);
+  EXPECT_NEAR(body / shrink, 0.6 * (3 / std::pow(3.0, 2.5) + 3 * std::pow(2.0 / 3.0, 2.5)), 0.005);
+  EXPECT_NEAR(wall / shrink, 0.6 * (1 + 4 / std::pow(2.0, 2.5)), 0.005);
+}
+
+// The implementation (lattice lines crossing FE triangles) against that quadrature, averaged over
+// 32 positions of the contact in the lattice cell, for two spheres and for a sphere and a wall.
+// The icosphere's facets lie inside its sphere (by up to edge^2 / (6 R) at their centroids), so
+// the gaps are wider than the nodes' spheres say and the force lower, more so at small h and on
+// coarse meshes: measured, level 5 (edge 0.38) is 4.3 % low at h = 0.1 and 2.7 % at h = 0.2,
+// level 6 (edge 0.19) 1.0 % and 0.6 %. Bounds: level 6 within 2 % at h = 0.1 and 0.2; level 5
+// lower than level 6 (the facet error, not noise: the sampling's standard error is 0.2 %).
+TEST(NearContact, LatticeSumOnMeshesConvergesToTheQuadrature) {
+  const double R = 10.0, V = 0.002;
+  for (double h : {0.1, 0.2}) {
+    const double ideal = ideal_force({1, 0, 0}, R, h, V, false);
+    const double fine = mesh_force({1, 0, 0}, R, h, V, 32, 6);
+    const double coarse = mesh_force({1, 0, 0}, R, h, V, 32, 5);
+    std::printf("h = %.2f: level 6 / quadrature %.4f, level 5 %.4f\n", h, fine / ideal,
+                coarse / ideal);
+    EXPECT_NEAR(fine / ideal, 1.0, 0.02) << "h = " << h;
+    EXPECT_LT(coarse, fine) << "h = " << h;
+  }
+  const double h = 0.2;
+  const double wall =
+      mesh_force({0, -1, 0}, R, h, V, 32, 6, true) / ideal_force({0, -1, 0}, R, h, V, true);
+  std::printf("sphere-wall h = %.2f: level 6 / quadrature %.4f\n", h, wall);
+  EXPECT_NEAR(wall, 1.0, 0.02);
+}
+
+// Each gap is counted once and acts on both bodies equal and opposite; separated bodies give no
+// link and cost only the pair search.
+TEST(NearContact, EqualAndOppositeAndNothingWhenApart) {
+  const Body a(4, 10.0, {20, 30, 30}, {0.001, 0, 0}), b(4, 10.0, {40.3, 30.2, 29.9}, {0, 0, 0});
+  NearContact nc(lubrication_only(), Box{}, kMu, 1.0, {a.mesh.triangles, b.mesh.triangles});
+  const auto& links = nc.evaluate({a.surface(), b.surface()}, 0);
+  ASSERT_FALSE(links.empty());
+  const Vec fa = nc.total_force(0), fb = nc.total_force(1);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(fa[k], -fb[k], 1e-15 * std::abs(fa[0]) + 1e-300);
+  EXPECT_LT(fa[0], 0.0);
+  for (const auto& l : links) {
+    EXPECT_EQ(l.a, 0u);
+    EXPECT_EQ(l.b, 1u);
+    EXPECT_LT(l.gap, std::sqrt(double(l.c[0] * l.c[0] + l.c[1] * l.c[1] + l.c[2] * l.c[2])));
+  }
+  const Body far(4, 10.0, {45, 30, 30}, {0, 0, 0});
+  nc.evaluate({a.surface(), far.surface()}, 0);
+  EXPECT_EQ(nc.summary().links, 0);
+  EXPECT_EQ(nc.summary().pairs, 0);
+}
+
+// Across a periodic face: a sphere near x = 0 and one near x = n meet through the face, 0.2 apart
+// on the line of centres; the nearest lattice lines pass 0.5 off it in y and z (r^2 = 0.5), so
+// the shortest link-wise gap is 0.2 + r^2 / R = 0.25, plus the facets' sag (level 4, edge 0.75:
+// up to 2 x 0.75^2 / 60 = 0.019).
+TEST(NearContact, PeriodicImage) {
+  const coupling::protocol::Region region =
+      coupling::protocol::Region::whole({60, 40, 40}, {true, true, true});
+  const Body a(4, 10.0, {10.2, 20, 20}, {-0.001, 0, 0}), b(4, 10.0, {50.0, 20, 20}, {0, 0, 0});
+  NearContact nc(lubrication_only(), Box::from_region(region), kMu, 1.0,
+                 {a.mesh.triangles, b.mesh.triangles});
+  nc.evaluate({a.surface(), b.surface()}, 0);
+  EXPECT_GT(nc.summary().links, 0);
+  EXPECT_GT(nc.summary().min_gap, 0.25);
+  EXPECT_LT(nc.summary().min_gap, 0.25 + 0.019);
+  EXPECT_GT(nc.total_force(0)[0], 0.0);  // a moves to -x, towards b's image: pushed back to +x
+}
+
+// Interpenetrating surfaces and a surface through a wall stop with the bodies named.
+TEST(NearContact, OverlapIsDiagnosed) {
+  const Body a(3, 10.0, {20, 30, 30}, {0, 0, 0}), b(3, 10.0, {39.0, 30, 30}, {0, 0, 0});
+  NearContact nc(lubrication_only(), Box{}, kMu, 1.0, {a.mesh.triangles, b.mesh.triangles});
+  try {
+    nc.evaluate({a.surface(), b.surface()}, 7);
+    FAIL() << "no overlap reported";
+  } catch (const coupling::NumericalInstability& e) {
+    EXPECT_EQ(e.check(), "particle overlap");
+    EXPECT_EQ(e.step(), 7);
+    EXPECT_NE(e.where().find("particles 0 and 1"), std::string::npos);
+  }
+  const coupling::protocol::Region region =
+      coupling::protocol::Region::whole({60, 60, 60}, {true, false, true});
+  const Body w(3, 10.0, {30, 9.5, 30}, {0, 0, 0});
+  NearContact nw(lubrication_only(), Box::from_region(region), kMu, 1.0, {w.mesh.triangles});
+  try {
+    nw.evaluate({w.surface()}, 3);
+    FAIL() << "no wall overlap reported";
+  } catch (const coupling::NumericalInstability& e) {
+    EXPECT_EQ(e.check(), "wall overlap");
+    EXPECT_NE(e.where().find("y_low wall"), std::string::npos);
+  }
+}
