@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <stdexcept>
 #include <utility>
 
 namespace lbfea::fluid {
@@ -50,15 +51,45 @@ double TriangleMesh::area() const {
   return s;
 }
 
+namespace {
+
+const double kGolden = (1.0 + std::sqrt(5.0)) / 2.0;
+const std::array<std::array<double, 3>, 12> kIcosahedron = {{{-1, kGolden, 0},
+                                                             {1, kGolden, 0},
+                                                             {-1, -kGolden, 0},
+                                                             {1, -kGolden, 0},
+                                                             {0, -1, kGolden},
+                                                             {0, 1, kGolden},
+                                                             {0, -1, -kGolden},
+                                                             {0, 1, -kGolden},
+                                                             {kGolden, 0, -1},
+                                                             {kGolden, 0, 1},
+                                                             {-kGolden, 0, -1},
+                                                             {-kGolden, 0, 1}}};
+const std::array<std::array<int, 3>, 20> kFaces = {
+    {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+     {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+     {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}}};
+
+TriangleMesh on_sphere(const std::vector<std::array<double, 3>>& v,
+                       const std::vector<std::array<int, 3>>& f, double radius,
+                       const std::array<double, 3>& centre) {
+  TriangleMesh m;
+  for (const auto& p : v) {
+    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int d = 0; d < 3; ++d)
+      m.xyz.push_back(centre[std::size_t(d)] + radius * p[std::size_t(d)] / n);
+  }
+  for (const auto& t : f)
+    for (int k : t) m.triangles.push_back(k);
+  return m;
+}
+
+}  // namespace
+
 TriangleMesh icosphere(int level, double radius, const std::array<double, 3>& centre) {
-  const double g = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<std::array<double, 3>> v = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0},
-                                          {0, -1, g}, {0, 1, g}, {0, -1, -g}, {0, 1, -g},
-                                          {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
-  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
-                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
-                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
-                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  std::vector<std::array<double, 3>> v(kIcosahedron.begin(), kIcosahedron.end());
+  std::vector<std::array<int, 3>> f(kFaces.begin(), kFaces.end());
   for (int l = 0; l < level; ++l) {
     std::map<std::pair<int, int>, int> mid;
     auto midpoint = [&](int a, int b) {
@@ -77,15 +108,39 @@ TriangleMesh icosphere(int level, double radius, const std::array<double, 3>& ce
     }
     f = std::move(next);
   }
-  TriangleMesh m;
-  for (const auto& p : v) {
-    const double n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    for (int d = 0; d < 3; ++d)
-      m.xyz.push_back(centre[std::size_t(d)] + radius * p[std::size_t(d)] / n);
+  return on_sphere(v, f, radius, centre);
+}
+
+TriangleMesh geodesic_sphere(int frequency, double radius, const std::array<double, 3>& centre) {
+  if (frequency < 1) throw std::invalid_argument("geodesic_sphere: frequency must be >= 1");
+  const int n = frequency;
+  std::vector<std::array<double, 3>> v;
+  std::vector<std::array<int, 3>> f;
+  // A point (i A + j B + k C) / n of a face ABC, i + j + k = n, named by its nonzero
+  // (corner, weight) pairs so that the faces sharing an edge or a corner share its node.
+  std::map<std::vector<std::pair<int, int>>, int> index;
+  for (const auto& face : kFaces) {
+    auto point = [&](int i, int j) {
+      const int w[3] = {n - i - j, i, j};
+      std::vector<std::pair<int, int>> key;
+      for (int k = 0; k < 3; ++k)
+        if (w[k] > 0) key.emplace_back(face[std::size_t(k)], w[k]);
+      std::sort(key.begin(), key.end());
+      if (auto it = index.find(key); it != index.end()) return it->second;
+      std::array<double, 3> x{0, 0, 0};
+      for (const auto& [corner, weight] : key)
+        for (int d = 0; d < 3; ++d)
+          x[std::size_t(d)] += kIcosahedron[std::size_t(corner)][std::size_t(d)] * weight / n;
+      v.push_back(x);
+      return index[key] = int(v.size()) - 1;
+    };
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; i + j < n; ++j) {
+        f.push_back({point(i, j), point(i + 1, j), point(i, j + 1)});
+        if (i + j + 1 < n) f.push_back({point(i + 1, j), point(i + 1, j + 1), point(i, j + 1)});
+      }
   }
-  for (const auto& t : f)
-    for (int k : t) m.triangles.push_back(k);
-  return m;
+  return on_sphere(v, f, radius, centre);
 }
 
 }  // namespace lbfea::fluid

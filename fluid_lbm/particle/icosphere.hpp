@@ -22,5 +22,10 @@ struct TriangleMesh {
 };
 
 TriangleMesh icosphere(int level, double radius, const std::array<double, 3>& centre);
+/// A class-I geodesic sphere of any frequency n: each icosahedron face cut into n^2 triangles (20
+/// n^2 triangles, 10 n^2 + 2 nodes; n = 2^level is the icosphere's mesh), mean edge ~ 1.1 R / n, so
+/// that l_FEA can be chosen between the icosphere's halvings (R = 10: n = 4, 5, 7
+/// give 2.8, 2.2, 1.6).
+TriangleMesh geodesic_sphere(int frequency, double radius, const std::array<double, 3>& centre);
 
 }  // namespace lbfea::fluid

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "coupling_protocol/errors/errors.hpp"
 #include "fluid_lbm/coupled/contact_guard.hpp"
 #include "fluid_lbm/lattice/d3q19.hpp"
@@ -352,4 +354,27 @@ TEST(ContactGuard, FluidFailureNamesTheNearestParticle) {
       with_nearest_particle("node (12,12,13)", {{a.xyz, v, a.triangles}, {b.xyz, v, b.triangles}});
   EXPECT_EQ(w.rfind("node (12,12,13), nearest particle 1 (centroid 1.0", 0), 0u) << w;
   EXPECT_EQ(with_nearest_particle("particle 0", {{a.xyz, v, a.triangles}}), "particle 0");
+}
+
+// The geodesic sphere of frequency n (icosphere.hpp): 20 n^2 triangles, 10 n^2 + 2 nodes, every
+// edge shared by exactly two triangles (closed), wound outward (positive volume), the same mesh as
+// the icosphere at n = 2^level, and mean edge within 10 % of 1.1 R / n (the header's rule of
+// thumb, from the icosahedron's edge 1.05 R shrinking as the faces are cut).
+TEST(GeodesicSphere, ClosedOutwardAndCountedRight) {
+  for (int n : {1, 3, 4, 5, 7}) {
+    const TriangleMesh m = geodesic_sphere(n, 10.0, {1, 2, 3});
+    EXPECT_EQ(m.triangles.size() / 3, std::size_t(20 * n * n)) << n;
+    EXPECT_EQ(m.node_count(), std::size_t(10 * n * n + 2)) << n;
+    std::map<std::pair<int, int>, int> edges;
+    for (std::size_t t = 0; t < m.triangles.size(); t += 3)
+      for (int k = 0; k < 3; ++k)
+        ++edges[std::minmax(m.triangles[t + k], m.triangles[t + (k + 1) % 3])];
+    for (const auto& [e, count] : edges) ASSERT_EQ(count, 2) << "n = " << n;
+    EXPECT_GT(m.volume(), 0.0);
+    EXPECT_NEAR(m.mean_edge_length() / (11.0 / n), 1.0, 0.1) << n;
+  }
+  EXPECT_EQ(geodesic_sphere(4, 5.0, {0, 0, 0}).node_count(),
+            icosphere(2, 5.0, {0, 0, 0}).node_count());
+  EXPECT_NEAR(geodesic_sphere(4, 5.0, {0, 0, 0}).volume(), icosphere(2, 5.0, {0, 0, 0}).volume(),
+              1e-9);
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "fluid_lbm/analytic/sphere_approach.hpp"
 #include "fluid_lbm/analytic/sphere_drag.hpp"
 
 using namespace lbfea::fluid::analytic;
@@ -90,4 +91,34 @@ TEST(PeriodicArrayDrag, DragFactorUsesTheCellVolume) {
   const double V = L * L * L, phi = sphere_fraction(a, L, L, L), Vf = (1.0 - phi) * V;
   const double K = periodic_drag_factor(g * Vf, Vf, V, mu, a, U);
   EXPECT_NEAR(K / (g * V / (6.0 * std::numbers::pi * mu * a * U)), 1.0, 1e-14);
+}
+
+// Brenner's (1961) sphere-plane series (analytic/sphere_approach.hpp) against his Table 1, printed
+// to 4 decimals (tolerance: half a unit there), and against Cox & Brenner's (1967) small-gap
+// expansion 1/eps + ln(1/eps)/5 + 0.971, whose truncation is O(eps ln eps) (0.1 % at eps = 0.02).
+TEST(SphereApproach, PlaneSeriesMatchesBrennerAndCoxBrenner) {
+  const double alpha[6] = {0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
+  const double table[6] = {9.2518, 3.0361, 1.8375, 1.4129, 1.2220, 1.1252};
+  for (int i = 0; i < 6; ++i)
+    EXPECT_NEAR(sphere_plane_lambda(std::cosh(alpha[i])), table[i], 5e-5) << alpha[i];
+  for (double eps : {0.02, 0.01, 0.005}) {
+    const double cb = 1 / eps + std::log(1 / eps) / 5 + 0.971;
+    EXPECT_NEAR(sphere_plane_lambda(1 + eps) / cb, 1.0, 1e-3) << eps;
+  }
+}
+
+// The two-sphere (free-surface) series against Jeffrey & Onishi's (1984) near field for equal
+// spheres closing at relative speed 2U, F / (6 pi mu a U) = X11A - X12A = 1/(2 xi) + (9/20)
+// ln(1/xi) + 1.345 (xi = h / a; their constants 0.9954 and -0.350), truncated at O(xi ln xi):
+// 0.1 % at xi = 0.01; and its far field, the method of reflections for two spheres r = 2d apart
+// moving oppositely, lambda = 1 + (3/2)(a/r) + (9/4)(a/r)^2 + O((a/r)^3): at d = 20 a the cubic
+// term is 5e-5.
+TEST(SphereApproach, PairSeriesMatchesJeffreyOnishiNearField) {
+  for (double xi : {0.02, 0.01, 0.004}) {
+    const double jo = 1 / (2 * xi) + 0.45 * std::log(1 / xi) + 1.345;
+    EXPECT_NEAR(sphere_pair_lambda(1 + xi / 2) / jo, 1.0, 1e-3) << xi;
+  }
+  EXPECT_NEAR(sphere_pair_lambda(20.0), 1.0 + 1.5 / 40 + 2.25 / 1600, 1e-4);
+  // The leading term is Cox's (3.3): F = 3 pi mu a^2 (2U) / (2 h).
+  EXPECT_NEAR(sphere_pair_lambda(1 + 0.0005) * 0.001 * 2, 1.0, 0.01);
 }
