@@ -487,6 +487,7 @@ void ParticleBoundary::refuse_close_links(std::size_t p, std::size_t q, long ste
     if (find(l.node * Q + l.dir))
       stop(l,
            "both surfaces cut the same lattice link (they would bounce back one population twice)");
+    if (allow_close_) continue;
     if (const auto* other = find(l.node * Q + opposite(l.dir))) {
       // Node l.node lies between the two surfaces on this lattice line: the link-wise gap.
       const double length = std::sqrt(double(c[l.dir][0] * c[l.dir][0] + c[l.dir][1] * c[l.dir][1] +

@@ -122,6 +122,11 @@ class ParticleBoundary {
   void accumulate_link_forces(const FluidSolver& solver, std::size_t p, double scale,
                               std::span<std::array<double, 3>> acc) const;
 
+  /// With a near-contact model ([contact] enabled, paper 2.5) two surfaces may come closer than a
+  /// lattice spacing: the "particles too close" stop is then off (a shared link and shared
+  /// enclosed nodes still stop the run: those are overlaps).
+  void allow_close_surfaces(bool allow) { allow_close_ = allow; }
+
   std::size_t particle_count() const { return specs_.size(); }
   /// Nodes not fluid (inside a solid particle), one byte per node, x fastest.
   const std::vector<std::uint8_t>& solid_mask() const { return mask_; }
@@ -161,6 +166,7 @@ class ParticleBoundary {
   std::vector<double> shifted_;
   bool initialised_ = false;
   bool any_solid_ = false;
+  bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
 };
 

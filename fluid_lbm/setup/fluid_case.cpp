@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "coupling_protocol/contact/near_contact.hpp"
 #include "fluid_lbm/analytic/analytic.hpp"
 #include "fluid_lbm/setup/particle_case.hpp"
 
@@ -73,7 +74,7 @@ coupling::Schema fluid_schema() {
   f.string("analytic")
       .def("none")
       .choices({"none", "poiseuille", "couette", "taylor_green", "periodic_sphere_drag",
-                "membrane_pressure"})
+                "membrane_pressure", "approaching_spheres", "sphere_wall_approach"})
       .help("analytic solution to report relative_error against in summary.json");
   f.integer("check_interval")
       .def(100)
@@ -107,6 +108,7 @@ coupling::Schema fluid_schema() {
           "coupled membranes: initial density inside (paper 3.1 inflates with it: P = c_s^2 "
           "(rho_in - 1))");
   add_particle_schema(schema);
+  coupling::contact::add_contact_section(schema);
   schema.foreign("solid").foreign("coupling").foreign("particles");
   return schema;
 }

@@ -40,6 +40,13 @@ void add_particle_schema(coupling::Schema& schema) {
       .at_least(0)
       .at_most(6, "the mesh would be far finer than the lattice")
       .help("icosphere subdivisions: 20 * 4^level triangles, edge ~ 1.1 R / 2^level");
+  p.integer("mesh_frequency")
+      .def(0)
+      .at_least(0)
+      .at_most(64, "the mesh would be far finer than the lattice")
+      .help(
+          "instead of mesh_level: a geodesic sphere of frequency n, 20 n^2 triangles, edge ~ 1.1 R "
+          "/ n (any l_FEA; 0 = use mesh_level)");
   p.reals("centre").required().length(3).help("centre at t = 0 (node i sits at i + 1/2)");
   p.string("motion")
       .def("fixed")
@@ -58,6 +65,52 @@ void add_particle_schema(coupling::Schema& schema) {
       .at_least(0.0)
       .help("membranes: relaxation time inside; 0 = fluid.tau");
   p.real("interior_density").def(1.0).greater_than(0.0).help("membranes: initial density inside");
+}
+
+/// analytic = "approaching_spheres": two solid spheres of one radius closing along their line of
+/// centres at equal and opposite velocity; "sphere_wall_approach": one solid sphere moving along y
+/// towards a wall; both with [contact] enabled (the gaps go below a link).
+void check_approach(const coupling::Case& c) {
+  const auto& f = c.table("fluid");
+  const std::string an = f.string("analytic");
+  if (an != "approaching_spheres" && an != "sphere_wall_approach") return;
+  const auto& parts = c.tables("fluid.particle");
+  const bool pair = an == "approaching_spheres";
+  if (parts.size() != (pair ? 2u : 1u))
+    f.fail("analytic", pair ? "needs exactly two [[fluid.particle]] spheres"
+                            : "needs exactly one [[fluid.particle]] sphere");
+  for (const auto& p : parts)
+    if (p.string("kind") != "solid" || p.string("motion") != "prescribed")
+      p.fail("motion", "must be \"prescribed\" on a \"solid\" sphere for " + an);
+  const auto& u = parts[0].reals("velocity");
+  if (u[0] == 0.0 && u[1] == 0.0 && u[2] == 0.0)
+    parts[0].fail("velocity", "must be nonzero: the sphere closes the gap for " + an);
+  if (!c.has("contact") || !c.table("contact").boolean("enabled"))
+    f.fail("analytic", an + " needs [contact] enabled = true (the gap closes below a link)");
+  if (pair) {
+    const auto& v = parts[1].reals("velocity");
+    const auto& x0 = parts[0].reals("centre");
+    const auto& x1 = parts[1].reals("centre");
+    double d[3], dn = 0, un = 0, cross = 0;
+    for (int a = 0; a < 3; ++a) {
+      d[a] = x1[a] - x0[a];
+      dn += d[a] * d[a];
+      un += u[a] * u[a];
+      if (v[a] != -u[a]) parts[1].fail("velocity", "must be minus particle 0's velocity");
+    }
+    for (int a = 0; a < 3; ++a) {
+      const double w = d[(a + 1) % 3] * u[(a + 2) % 3] - d[(a + 2) % 3] * u[(a + 1) % 3];
+      cross += w * w;
+    }
+    if (cross > 1e-12 * dn * un || d[0] * u[0] + d[1] * u[1] + d[2] * u[2] <= 0.0)
+      parts[0].fail("velocity", "must point along the line of centres, towards particle 1");
+    if (parts[0].real("radius") != parts[1].real("radius"))
+      parts[1].fail("radius", "must equal particle 0's (the reference is for equal spheres)");
+  } else {
+    if (u[0] != 0.0 || u[2] != 0.0)
+      parts[0].fail("velocity", "must be along y, towards the y_low or y_high wall");
+    if (f.string("y_low") == "periodic") f.fail("y_low", "must be a wall for " + an);
+  }
 }
 
 void check_particle_case(const coupling::Case& c) {
@@ -91,7 +144,7 @@ void check_particle_case(const coupling::Case& c) {
         continue;
       }
       // Near a wall a link of the particle would leave the lattice; keep 1.5 spacings clear.
-      if (prescribed && u[a] != 0.0)
+      if (prescribed && u[a] != 0.0 && f.string("analytic") != "sphere_wall_approach")
         p.fail("velocity", "moves towards a wall face; only periodic axes may carry a translation");
       if (x[a] - r < 1.5 || x[a] + r > n[a] - 1.5)
         p.fail("centre",
@@ -99,6 +152,7 @@ void check_particle_case(const coupling::Case& c) {
     }
   }
   check_membrane_pressure(c);
+  check_approach(c);
   if (f.string("analytic") == "periodic_sphere_drag") {
     if (parts.size() != 1 || parts[0].string("kind") != "solid")
       f.fail("analytic", "needs exactly one [[fluid.particle]] of kind \"solid\"");
@@ -120,6 +174,7 @@ std::vector<ParticleSetup> read_particles(const coupling::Case& c) {
     s.spec.interior_tau = p.real("interior_tau");
     s.radius = p.real("radius");
     s.mesh_level = int(p.integer("mesh_level"));
+    s.mesh_frequency = int(p.integer("mesh_frequency"));
     const auto& x = p.reals("centre");
     s.centre = {x[0], x[1], x[2]};
     s.prescribed = p.string("motion") == "prescribed";

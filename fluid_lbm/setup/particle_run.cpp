@@ -6,15 +6,19 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "coupling_protocol/io/surface_series.hpp"
+#include "coupling_protocol/units/lattice_units.hpp"
 #include "fluid_lbm/analytic/sphere_drag.hpp"
 #include "fluid_lbm/io/field_output.hpp"
 #include "fluid_lbm/lattice/d3q19.hpp"
 #include "fluid_lbm/particle/prescribed_particle.hpp"
+#include "fluid_lbm/setup/approach_check.hpp"
 #include "fluid_lbm/setup/fluid_case.hpp"
 #include "fluid_lbm/setup/particle_case.hpp"
+#include "fluid_lbm/setup/prescribed_contact.hpp"
 #include "fluid_lbm/setup/stability_check.hpp"
 
 namespace lbfea::fluid {
@@ -55,13 +59,21 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
   std::vector<PrescribedParticle> moving;
   for (const auto& p : parts) {
     specs.push_back(p.spec);
-    moving.emplace_back(icosphere(p.mesh_level, p.radius, p.centre), p.centre,
-                        p.prescribed ? p.velocity : Vec{0, 0, 0},
+    moving.emplace_back(p.mesh_frequency > 0 ? geodesic_sphere(p.mesh_frequency, p.radius, p.centre)
+                                             : icosphere(p.mesh_level, p.radius, p.centre),
+                        p.centre, p.prescribed ? p.velocity : Vec{0, 0, 0},
                         p.prescribed ? p.angular_velocity : Vec{0, 0, 0});
   }
   bool any_moves = false;
   for (const auto& m : moving) any_moves = any_moves || m.moves();
   ParticleBoundary boundary(setup.params, specs);
+  PrescribedContact contact(ctx.c, setup.params, parts, moving);
+  boundary.allow_close_surfaces(contact.enabled());
+  std::optional<ApproachCheck> approach;
+  if (setup.analytic == "approaching_spheres" || setup.analytic == "sphere_wall_approach")
+    approach.emplace(setup.analytic, parts, coupling::units::dynamic_viscosity(setup.params.tau),
+                     double(g.ny),
+                     coupling::contact::read_contact(ctx.c).cutoff_over_radius * parts[0].radius);
   std::vector<SurfaceState> surfaces;
   for (auto& m : moving) surfaces.push_back(m.at(0.0));
   const BoundaryUpdate first = boundary.update(*solver, surfaces);
@@ -154,8 +166,10 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
     }
     solver->advance(1);
     step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    contact.evaluate(double(t + 1), t + 1);
     for (std::size_t p = 0; p < parts.size(); ++p) {
       last[p] = boundary.load(*solver, p, moving[p].centre(double(t)));
+      if (approach && p == 0) approach->record(t, last[p].force, contact.force(0));
       if (t >= window_start) {
         for (int a = 0; a < 3; ++a) {
           mean[p].force[a] += last[p].force[a];
@@ -230,6 +244,7 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
                      {"torque_mean", tmean},
                      {"normal_force", last[p].normal},
                      {"links", last[p].links},
+                     {"contact_force", contact.force(p)},
                      {"enclosed_nodes", boundary.enclosed(p).size()},
                      {"enclosed_nodes_range", {enclosed_min[p], enclosed_max[p]}},
                      {"enclosed_vs_mesh_volume", dev},
@@ -241,6 +256,8 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
                      {"history", history[p]}});
   }
   m["particles"] = plist;
+  m["near_contact"] = contact.report();
+  if (approach) approach->finish(m, ctx.folder.dir());
   m["enclosed_vs_mesh_volume"] = enclosed_worst;
   m["enclosed_vs_mesh_volume_meaning"] =
       "max over particles and steps of |enclosed nodes - mesh volume| / mesh volume (one lattice "

@@ -1,4 +1,5 @@
 #include "solid_fea/app/solid_case.hpp"
+#include "coupling_protocol/contact/near_contact.hpp"
 
 #include <omp.h>
 
@@ -173,6 +174,7 @@ coupling::Schema solid_schema() {
   coupling::Schema s = coupling::Schema::with_common_sections();
   add_solid_sections(s);
   add_coupled_keys(s);
+  coupling::contact::add_contact_section(s);
   s.foreign("fluid");
   s.foreign("coupling");
   return s;

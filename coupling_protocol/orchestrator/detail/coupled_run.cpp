@@ -25,6 +25,7 @@
 #include "coupling_protocol/run/detail/common_options.hpp"
 
 #include "coupling_protocol/channel/segment.hpp"
+#include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/endpoint/coupling_section.hpp"
 #include "coupling_protocol/run/run.hpp"
 
@@ -233,6 +234,7 @@ int run_coupled(int argc, char** argv) {
   // Validate everything before anything runs: ours here, the solvers' sections by the solvers.
   Schema schema = Schema::with_common_sections();
   protocol::add_coupling_section(schema);
+  contact::add_contact_section(schema);
   schema.foreign("fluid").foreign("solid");
   std::optional<Case> c;
   try {
