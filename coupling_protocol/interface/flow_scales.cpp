@@ -62,6 +62,15 @@ FlowScales flow_scales(const Case& c) {
   for (int a = 0; a < 3; ++a)
     s.periodic[a] = face((std::string(1, char('x' + a)) + "_low").c_str()) ==
                     std::string(units::fluid_defaults::face);
+  static const char* faces[6] = {"x_low", "x_high", "y_low", "y_high", "z_low", "z_high"};
+  for (int k = 0; k < 6; ++k) {
+    if (face(faces[k]) != "moving_wall") continue;
+    const auto v = value_of(c, std::string(faces[k]) + "_velocity");
+    if (!v || !v->is_array()) continue;
+    for (std::size_t a = 0; a < 3 && a < v->as_array().size(); ++a)
+      s.wall_velocity[std::size_t(k)][a] =
+          number(v->as_array()[a], std::string(faces[k]) + "_velocity");
+  }
   if (face("y_low") == "moving_wall" && face("y_high") == "moving_wall" && s.ny > 0)
     s.shear_rate = (ux("y_high_velocity") - ux("y_low_velocity")) / double(s.ny);
   return s;

@@ -8,6 +8,8 @@
 // keys, so the two solvers cannot disagree on them.
 #pragma once
 
+#include <array>
+
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/interface/region.hpp"
 
@@ -20,6 +22,8 @@ struct FlowScales {
   double density = 1.0;             ///< reference fluid density (the lattice's rho0)
   long nx = 0, ny = 0, nz = 0;
   bool periodic[3] = {true, true, true};  ///< per axis: periodic faces (else walls at 0 and n)
+  /// Per face (2 axis + side): a moving wall's velocity (fluid.<face>_velocity), else zero.
+  std::array<std::array<double, 3>, 6> wall_velocity{};
   /// The whole box as a Region (what a single participant owns).
   Region whole_box() const {
     return Region::whole({nx, ny, nz}, {periodic[0], periodic[1], periodic[2]});

@@ -45,7 +45,7 @@ coupling::protocol::Region whole_box(const FluidParams& fp) {
 }
 
 void check_wall_clearance(const coupling::protocol::Region& region,
-                          const std::vector<SurfaceState>& s, long step) {
+                          const std::vector<SurfaceState>& s, long step, double clearance) {
   static const char* names[3][2] = {{"x_low", "x_high"}, {"y_low", "y_high"}, {"z_low", "z_high"}};
   for (std::size_t p = 0; p < s.size(); ++p)
     for (int a = 0; a < 3; ++a) {
@@ -60,14 +60,17 @@ void check_wall_clearance(const coupling::protocol::Region& region,
       const double gap_high =
           region.touches_wall(a, 1) ? n - hi : std::numeric_limits<double>::max();
       const double gap = std::min(gap_low, gap_high);
-      if (gap < 1.0)
-        throw coupling::NumericalInstability("wall contact", step, "particle " + std::to_string(p),
-                                             "its surface is " + std::to_string(gap) +
-                                                 " lattice units from the " +
-                                                 names[a][gap_low < gap_high ? 0 : 1] +
-                                                 " face; lbfea has no contact or lubrication "
-                                                 "model, so a particle must stay more than one "
-                                                 "spacing from a wall (move it, or widen the box)");
+      if (gap < clearance)
+        throw coupling::NumericalInstability(
+            "wall contact", step, "particle " + std::to_string(p),
+            "its surface is " + std::to_string(gap) + " lattice units from the " +
+                names[a][gap_low < gap_high ? 0 : 1] + " face" +
+                (clearance > 0.0
+                     ? "; without the near-contact model ([contact] enabled = true, paper 2.5) a "
+                       "particle must stay more than one spacing from a wall (move it, widen the "
+                       "box, or enable [contact])"
+                     : ": the surface is through the wall although the near-contact model is on; "
+                       "lower the scene's speed or raise contact.velocity_scale"));
     }
 }
 

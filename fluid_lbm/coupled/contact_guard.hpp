@@ -1,7 +1,8 @@
-// Where the fluid watches how close the particles come to the walls and to each other. lbfea has
-// no near-contact model yet (paper section 2.5 will go here): a surface must stay more than one
-// lattice spacing from a wall face (its links must end on fluid nodes), and a particle's links
-// must not start on a node another particle claims (see ParticleBoundary: a (node, direction)
+// Where the fluid watches how close the particles come to the walls and to each other. Without the
+// near-contact model ([contact], paper 2.5, coupling_protocol/contact/) a surface must stay more
+// than one lattice spacing from a wall face; with it, only a surface through a wall stops the run
+// here (the solid's model stops on a surface through a wall or another surface too). A particle's
+// links must not start on a node another particle claims (see ParticleBoundary: a (node, direction)
 // belongs to at most one surface). Either stops the run (NumericalInstability, exit 3) naming the
 // particle(s), the gap and what to do.
 // Also names the particle nearest to a node, so a fluid check that fires at a node can say which
@@ -18,10 +19,11 @@
 
 namespace lbfea::fluid {
 
-/// NumericalInstability "wall contact" when a surface is within one spacing of a wall face of the
-/// box that the owned `region` touches.
+/// NumericalInstability "wall contact" when a surface is within `clearance` of a wall face of the
+/// box that the owned `region` touches: one spacing without a near-contact model; with one
+/// ([contact] enabled, paper 2.5) 0, i.e. only a surface through the wall stops the run.
 void check_wall_clearance(const coupling::protocol::Region& region,
-                          const std::vector<SurfaceState>& s, long step);
+                          const std::vector<SurfaceState>& s, long step, double clearance = 1.0);
 /// The region of the whole box of `fp` (what a single fluid participant owns).
 coupling::protocol::Region whole_box(const FluidParams& fp);
 

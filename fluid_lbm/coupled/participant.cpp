@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 
+#include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/endpoint/endpoint.hpp"
 #include "coupling_protocol/endpoint/participant.hpp"
 #include "fluid_lbm/coupled/contact_guard.hpp"
@@ -74,6 +75,7 @@ class FluidParticipant {
 
   std::int64_t step_ = 0, k_ = 1;
   bool initialised_ = false;
+  bool near_contact_ = false;  ///< [contact] enabled: surfaces may come within a link
   std::string status_ = "ok";
   double wait_s_ = 0.0, step_s_ = 0.0, link_s_ = 0.0;
   std::int64_t repeats_ = 0, coupling_steps_ = 0;
@@ -129,6 +131,8 @@ void FluidParticipant::handshake() {
   const auto& ft = ctx_.c.table("fluid");
   surfaces_.emplace(*scene_, ft.real("interior_tau") > 0.0 ? ft.real("interior_tau") : 0.0);
   boundary_.emplace(setup_.params, surfaces_->specs());
+  near_contact_ = coupling::contact::read_contact(ctx_.c).enabled;
+  boundary_->allow_close_surfaces(near_contact_);
   saved_boundary_ = boundary_;
 }
 
@@ -145,7 +149,8 @@ std::uint32_t FluidParticipant::take_surfaces() {
   }
   surfaces_->set(sv);
   try {
-    check_wall_clearance(whole_box(setup_.params), surfaces_->states(), step_);
+    check_wall_clearance(whole_box(setup_.params), surfaces_->states(), step_,
+                         near_contact_ ? 0.0 : 1.0);
   } catch (const coupling::NumericalInstability&) {
     if (step_ > 0) out_.write(*solver_, "unstable");  // the state is finite: keep it for inspection
     throw;
@@ -185,6 +190,7 @@ void FluidParticipant::lattice_steps() {
   for (std::int64_t sub = 0; sub < k_; ++sub) {
     const auto t0 = clock_type::now();
     solver_->advance(1);
+    boundary_->stepped();
     step_s_ += since(t0);
     traffic_.accumulate(*boundary_, *solver_, long(k_));
     const long done = solver_->time();
@@ -203,9 +209,10 @@ void FluidParticipant::publish_tractions() {
 
 void FluidParticipant::check() {
   d_ = solver_->diagnose();
-  const double want = d0_.mass + boundary_->mass_added() - boundary_->mass_removed();
   check_stability(d_,
-                  {want, d0_.mass, "fluid mass off its bookkeeping (initial + refilled - covered)"},
+                  {boundary_->expected_mass(d0_.mass), d0_.mass,
+                   "fluid mass off its bookkeeping (initial + refilled - covered + moved by the "
+                   "links)"},
                   setup_, *solver_, out_, ctx_.folder.log());
 }
 
@@ -221,8 +228,8 @@ coupling::RunResult FluidParticipant::report() {
       "fluid momentum / fluid mass (the net flux a settling case should keep near 0)";
   m["mass_added"] = boundary_->mass_added();
   m["mass_removed"] = boundary_->mass_removed();
-  m["mass_bookkeeping_error"] =
-      (d_.mass - d0_.mass - boundary_->mass_added() + boundary_->mass_removed()) / d0_.mass;
+  m["mass_by_links"] = boundary_->mass_by_links();
+  m["mass_bookkeeping_error"] = (d_.mass - boundary_->expected_mass(d0_.mass)) / d0_.mass;
   m["membrane_nodes_switched"] = links_.switched;
   m["mlups"] = step_s_ > 0 ? volume * double(r.steps) / step_s_ / 1e6 : 0.0;
   m["threads"] = solver_->threads();

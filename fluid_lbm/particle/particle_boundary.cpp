@@ -396,6 +396,10 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // apart along every lattice line through a fluid node between them.
   for (const auto& [p, q] : close) refuse_close_links(p, q, solver.time());
   u.links = std::int64_t(links_.size());
+  link_mass_rate_ = 0.0;
+  for (const MovingLink& l : links_)
+    link_mass_rate_ -= 6.0 * weight(l.dir) *
+                       (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
   solver.set_moving_links(links_);
   solver.set_node_mask(any_solid_ ? &mask_ : nullptr);
   initialised_ = true;

@@ -136,6 +136,17 @@ class ParticleBoundary {
   std::span<const LinkCut> cuts(std::size_t p) const;
   double mass_added() const { return mass_added_; }      ///< since the first update
   double mass_removed() const { return mass_removed_; }  ///< since the first update
+  /// Call after each solver step: adds the mass the installed links' moving-wall terms (2.14)
+  /// gave the fluid, sum over links of -6 w_i c_i . u_b. Over a closed surface whose every lattice
+  /// line has an entry and an exit link this is zero for a rigid motion; a lattice line that
+  /// crosses two surfaces with no fluid node between them (a gap below a link, paper 2.5) has one
+  /// link into each, and the pair then pumps mass.
+  void stepped() { mass_links_ += link_mass_rate_; }
+  double mass_by_links() const { return mass_links_; }  ///< since the first update
+  /// The fluid mass the bookkeeping expects: initial + refilled - covered + moved by the links.
+  double expected_mass(double initial) const {
+    return initial + mass_added_ - mass_removed_ + mass_links_;
+  }
 
  private:
   struct State {
@@ -168,6 +179,7 @@ class ParticleBoundary {
   bool any_solid_ = false;
   bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
+  double link_mass_rate_ = 0.0, mass_links_ = 0.0;
 };
 
 }  // namespace lbfea::fluid

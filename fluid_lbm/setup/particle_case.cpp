@@ -47,6 +47,11 @@ void add_particle_schema(coupling::Schema& schema) {
       .help(
           "instead of mesh_level: a geodesic sphere of frequency n, 20 n^2 triangles, edge ~ 1.1 R "
           "/ n (any l_FEA; 0 = use mesh_level)");
+  p.boolean("fit_volume")
+      .def(false)
+      .help(
+          "scale the mesh about its centre so that it encloses 4/3 pi R^3 (its nodes then lie "
+          "just outside the sphere, its facets straddle it; the solid's meshes are fitted so)");
   p.reals("centre").required().length(3).help("centre at t = 0 (node i sits at i + 1/2)");
   p.string("motion")
       .def("fixed")
@@ -175,6 +180,7 @@ std::vector<ParticleSetup> read_particles(const coupling::Case& c) {
     s.radius = p.real("radius");
     s.mesh_level = int(p.integer("mesh_level"));
     s.mesh_frequency = int(p.integer("mesh_frequency"));
+    s.fit_volume = p.boolean("fit_volume");
     const auto& x = p.reals("centre");
     s.centre = {x[0], x[1], x[2]};
     s.prescribed = p.string("motion") == "prescribed";

@@ -3,7 +3,8 @@
 // solver's frame (node i at i + 1/2, box faces at 0 and n):
 //   kind = "solid" | "membrane"      solid: enclosed nodes are not fluid; membrane: fluid inside
 //   shape = "sphere", radius, mesh_level (icosphere subdivisions: 20 * 4^level triangles) or
-//   mesh_frequency (a geodesic sphere, 20 n^2 triangles: any l_FEA)
+//   mesh_frequency (a geodesic sphere, 20 n^2 triangles: any l_FEA), fit_volume (scale the mesh
+//   to enclose the sphere's volume)
 //   centre = [x, y, z]
 //   motion = "fixed" | "prescribed", velocity = [..], angular_velocity = [..] (prescribed only)
 //   interior_tau      membranes: relaxation time inside (0 = the fluid's tau)
@@ -26,7 +27,8 @@ struct ParticleSetup {
   ParticleSpec spec;
   double radius = 5.0;
   int mesh_level = 3;
-  int mesh_frequency = 0;  ///< > 0: a geodesic sphere of this frequency instead of the icosphere
+  int mesh_frequency = 0;   ///< > 0: a geodesic sphere of this frequency instead of the icosphere
+  bool fit_volume = false;  ///< scale the mesh to enclose 4/3 pi R^3
   std::array<double, 3> centre{0.0, 0.0, 0.0};
   bool prescribed = false;
   std::array<double, 3> velocity{0.0, 0.0, 0.0}, angular_velocity{0.0, 0.0, 0.0};

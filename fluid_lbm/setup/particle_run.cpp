@@ -45,6 +45,19 @@ class ParticleOutput {
   coupling::io::SurfaceSeries series_;
 };
 
+/// The particle's surface: an icosphere or a geodesic sphere, scaled about its centre to enclose
+/// 4/3 pi R^3 when fit_volume is set.
+TriangleMesh sphere_mesh(const ParticleSetup& p) {
+  TriangleMesh m = p.mesh_frequency > 0 ? geodesic_sphere(p.mesh_frequency, p.radius, p.centre)
+                                        : icosphere(p.mesh_level, p.radius, p.centre);
+  if (!p.fit_volume) return m;
+  const double s =
+      std::cbrt(4.0 / 3.0 * std::numbers::pi * p.radius * p.radius * p.radius / m.volume());
+  for (std::size_t i = 0; i < m.xyz.size(); ++i)
+    m.xyz[i] = p.centre[i % 3] + s * (m.xyz[i] - p.centre[i % 3]);
+  return m;
+}
+
 }  // namespace
 
 coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
@@ -59,9 +72,7 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
   std::vector<PrescribedParticle> moving;
   for (const auto& p : parts) {
     specs.push_back(p.spec);
-    moving.emplace_back(p.mesh_frequency > 0 ? geodesic_sphere(p.mesh_frequency, p.radius, p.centre)
-                                             : icosphere(p.mesh_level, p.radius, p.centre),
-                        p.centre, p.prescribed ? p.velocity : Vec{0, 0, 0},
+    moving.emplace_back(sphere_mesh(p), p.centre, p.prescribed ? p.velocity : Vec{0, 0, 0},
                         p.prescribed ? p.angular_velocity : Vec{0, 0, 0});
   }
   bool any_moves = false;
@@ -116,9 +127,10 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
   Diagnostics d = d0;
   auto check = [&] {
     d = solver->diagnose();
-    const double expected = d0.mass + boundary.mass_added() - boundary.mass_removed();
     check_stability(
-        d, {expected, d0.mass, "fluid mass off its bookkeeping (initial + refilled - covered)"},
+        d,
+        {boundary.expected_mass(d0.mass), d0.mass,
+         "fluid mass off its bookkeeping (initial + refilled - covered + moved by the links)"},
         setup, *solver, out, ctx.folder.log());
   };
   check();
@@ -165,6 +177,7 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
       }
     }
     solver->advance(1);
+    boundary.stepped();
     step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     contact.evaluate(double(t + 1), t + 1);
     for (std::size_t p = 0; p < parts.size(); ++p) {
@@ -211,8 +224,8 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
   m["mass"] = d.mass;
   m["mass_added"] = boundary.mass_added();
   m["mass_removed"] = boundary.mass_removed();
-  m["mass_bookkeeping_error"] =
-      (d.mass - d0.mass - boundary.mass_added() + boundary.mass_removed()) / d0.mass;
+  m["mass_by_links"] = boundary.mass_by_links();
+  m["mass_bookkeeping_error"] = (d.mass - boundary.expected_mass(d0.mass)) / d0.mass;
   m["unmatched_links"] = unmatched;
   m["links_range"] = {links_min, links_max};
   m["max_mach"] = d.max_mach;

@@ -4,6 +4,7 @@
 
 #include "coupling_protocol/endpoint/coupling_section.hpp"
 #include "coupling_protocol/interface/flow_scales.hpp"
+#include "solid_fea/coupled/contact_loads.hpp"
 #include "solid_fea/coupled/scene.hpp"
 #include "solid_fea/coupled/verification.hpp"
 
@@ -109,6 +110,7 @@ void check_coupled_case(const Case& c) {
   check_oscillators(c, flow);
   check_spreading(c);
   check_placement(c, flow.whole_box());
+  check_contact_case(c, flow);
   if (const CoupledStudy* study = coupled_study(c)) study->check(c);
 }
 

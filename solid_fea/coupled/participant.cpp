@@ -10,6 +10,7 @@
 #include "coupling_protocol/endpoint/participant.hpp"
 #include "coupling_protocol/interface/flow_scales.hpp"
 #include "coupling_protocol/interface/interface_iteration.hpp"
+#include "solid_fea/coupled/contact_loads.hpp"
 #include "solid_fea/coupled/loads.hpp"
 #include "solid_fea/coupled/particle_diagnostics.hpp"
 #include "solid_fea/coupled/scene.hpp"
@@ -81,6 +82,7 @@ class SolidParticipant {
   const GuardSettings guards_;
   CoupledScene scene_;
   Loads loads_;
+  ContactLoads contact_;
   ParticleDiagnostics diagnostics_;
   proto::InterfaceIteration iteration_;
   std::unique_ptr<proto::SolidEndpoint> ep_;
@@ -107,6 +109,7 @@ SolidParticipant::SolidParticipant(coupling::RunContext& ctx)
               ctx.c.table("solid").real("max_deformation")},
       scene_(build_scene(ctx.c, cfg_, flow_, ctx.folder.log(), flow_.whole_box())),
       loads_(scene_, read_load_settings(ctx.c.table("solid"))),
+      contact_(ctx.c, scene_, flow_, read_load_settings(ctx.c.table("solid"))),
       diagnostics_(scene_, {flow_.viscosity, flow_.interior_viscosity}),
       iteration_({cfg_.tolerance, cfg_.max_iterations, cfg_.relaxation}),
       writer_(ctx.folder.dir()) {
@@ -203,7 +206,7 @@ void SolidParticipant::iterate() {
   auto trial_step = [&] {
     trial_ = scene_.system;
     const auto t = clock_type::now();
-    trial_.step(loads_.forces());
+    contact_.step(trial_, loads_.forces(), step_);
     solve_s_ += since(t);
   };
   trial_step();
@@ -238,7 +241,7 @@ void SolidParticipant::advance() {
     scene_.system = std::move(trial_);
   } else {
     const auto t = clock_type::now();
-    scene_.system.step(loads_.forces());
+    contact_.step(scene_.system, loads_.forces(), step_);
     solve_s_ += since(t);
   }
   step_ += k_;
@@ -305,6 +308,7 @@ coupling::RunResult SolidParticipant::report() {
                              std::to_string(cfg_.max_iterations) + " (tolerance " +
                              std::to_string(cfg_.tolerance) + ")");
   }
+  m["near_contact"] = contact_.report();
   m["average_window"] = {cadence_.average_from, step_};
   json parts = json::array();
   for (long p = 0; p < scene_.size(); ++p)

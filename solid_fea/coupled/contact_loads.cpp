@@ -1,0 +1,196 @@
+#include "solid_fea/coupled/contact_loads.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "coupling_protocol/errors/errors.hpp"
+
+namespace lbfea::solid {
+
+namespace proto = coupling::protocol;
+namespace contact = coupling::contact;
+
+namespace {
+
+using clock_type = std::chrono::steady_clock;
+double since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+double equivalent_radius(const Body& b) {
+  return b.closed && b.volume0 > 0 ? std::cbrt(3.0 * b.volume0 / (4.0 * std::numbers::pi)) : 1.0;
+}
+
+double velocity_scale(const coupling::Case& c, const CoupledScene& scene,
+                      const proto::FlowScales& flow) {
+  const double given = contact::read_contact(c).velocity_scale;
+  if (given > 0.0) return given;
+  double r = 0.0;
+  for (const Body& b : scene.bodies) r = std::max(r, equivalent_radius(b));
+  return std::abs(flow.shear_rate) * r;
+}
+
+}  // namespace
+
+void check_contact_case(const coupling::Case& c, const proto::FlowScales& flow) {
+  const contact::ContactSettings s = contact::read_contact(c);
+  if (s.enabled && s.velocity_scale == 0.0 && flow.shear_rate == 0.0)
+    throw coupling::InputError(
+        c.path().string() +
+        ": contact.velocity_scale: the scene has no shear rate to take A_c = 6 pi mu R U from; "
+        "give U (lattice units), e.g. the settling velocity or the particles' approach speed");
+}
+
+ContactLoads::ContactLoads(const coupling::Case& c, const CoupledScene& scene,
+                           const proto::FlowScales& flow, LoadSettings spreading)
+    : scene_(scene),
+      spreading_(spreading),
+      iteration_(
+          {contact::read_contact(c).tolerance, contact::read_contact(c).max_iterations, 0.5}) {
+  const contact::ContactSettings s = contact::read_contact(c);
+  forces_.resize(std::size_t(scene.size()));
+  long offset = 0;
+  std::vector<std::span<const std::int32_t>> topo;
+  for (long p = 0; p < scene.size(); ++p) {
+    const Body& b = scene.bodies[std::size_t(p)];
+    radius_.push_back(equivalent_radius(b));
+    offset_.push_back(offset);
+    offset += 3 * scene.system.node_count(p);
+    // An open plate (the oscillator) has no inside: the model leaves it out.
+    topo.push_back(b.closed ? std::span<const std::int32_t>(b.triangles)
+                            : std::span<const std::int32_t>());
+  }
+  offset_.push_back(offset);
+  if (!s.enabled) return;
+  const proto::Region box = flow.whole_box();
+  std::array<contact::Vec, 6> walls{};
+  for (std::size_t k = 0; k < 6; ++k) walls[k] = flow.wall_velocity[k];
+  model_.emplace(s, contact::Box::from_region(box, walls), flow.viscosity,
+                 velocity_scale(c, scene, flow), topo);
+}
+
+std::vector<double> ContactLoads::evaluate(const ParticleSystem& sys, long step) {
+  const auto t0 = clock_type::now();
+  const long n = sys.size();
+  std::vector<Eigen::Matrix3Xd> x(static_cast<std::size_t>(n)), v(static_cast<std::size_t>(n));
+  std::vector<contact::Surface> bodies;
+  for (long p = 0; p < n; ++p) {
+    x[std::size_t(p)] = sys.positions(p);
+    v[std::size_t(p)] = sys.velocities(p);
+    const Body& b = scene_.bodies[std::size_t(p)];
+    bodies.push_back(
+        {{x[std::size_t(p)].data(), std::size_t(x[std::size_t(p)].size())},
+         {v[std::size_t(p)].data(), std::size_t(v[std::size_t(p)].size())},
+         b.closed ? std::span<const std::int32_t>(b.triangles) : std::span<const std::int32_t>(),
+         radius_[std::size_t(p)]});
+  }
+  const auto& links = model_->evaluate(bodies, step);
+  std::vector<std::vector<proto::Link>> per(static_cast<std::size_t>(n));
+  for (const contact::ContactLink& l : links) {
+    proto::Link a{};
+    a.particle = l.a;
+    a.triangle = std::uint32_t(l.on_a.triangle);
+    a.bary[0] = l.on_a.xi;
+    a.bary[1] = l.on_a.eta;
+    for (int k = 0; k < 3; ++k) a.force[k] = l.force[std::size_t(k)];
+    per[l.a].push_back(a);
+    if (l.b < std::uint32_t(n)) {
+      proto::Link b = a;
+      b.particle = l.b;
+      b.triangle = std::uint32_t(l.on_b.triangle);
+      b.bary[0] = l.on_b.xi;
+      b.bary[1] = l.on_b.eta;
+      for (int k = 0; k < 3; ++k) b.force[k] = -l.force[std::size_t(k)];
+      per[l.b].push_back(b);
+    }
+  }
+  std::vector<double> flat(std::size_t(offset_.back()), 0.0);
+  for (long p = 0; p < n; ++p) {
+    if (per[std::size_t(p)].empty()) continue;
+    std::span<double> out(flat.data() + offset_[std::size_t(p)],
+                          std::size_t(offset_[std::size_t(p) + 1] - offset_[std::size_t(p)]));
+    proto::spread_links(per[std::size_t(p)],
+                        {bodies[std::size_t(p)].xyz, bodies[std::size_t(p)].triangles},
+                        spreading_.spreading, spreading_.sigma_f, out);
+  }
+  const auto& s = model_->summary();
+  links_max_ = std::max(links_max_, s.links);
+  contact_links_max_ = std::max(contact_links_max_, s.contact_links);
+  min_gap_ = std::min(min_gap_, s.min_gap);
+  search_s_ += since(t0);
+  return flat;
+}
+
+std::vector<NodalForces> ContactLoads::with(const std::vector<NodalForces>& fluid,
+                                            std::span<const double> contact) const {
+  std::vector<NodalForces> f = fluid;
+  for (long p = 0; p < scene_.size(); ++p) {
+    NodalForces& q = f[std::size_t(p)];
+    const long nodes = scene_.system.node_count(p);
+    if (q.force.cols() != nodes) q.force = Eigen::Matrix3Xd::Zero(3, nodes);
+    const double* c = contact.data() + offset_[std::size_t(p)];
+    for (long i = 0; i < 3 * nodes; ++i) q.force.data()[i] += c[i];
+  }
+  return f;
+}
+
+void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& fluid, long step) {
+  if (!enabled()) {
+    sys.step(fluid);
+    return;
+  }
+  ++steps_;
+  const long next = step + long(std::lround(sys.dt()));
+  const ParticleSystem start = sys;
+  iteration_.start(evaluate(sys, step));
+  long iterations = 0;
+  for (;;) {
+    sys = start;
+    const auto t0 = clock_type::now();
+    sys.step(with(fluid, iteration_.guess()));
+    solve_s_ += since(t0);
+    ++iterations;
+    const auto verdict = iteration_.answer(evaluate(sys, next));
+    if (verdict == proto::InterfaceIteration::Verdict::Limit) ++unconverged_;
+    if (verdict != proto::InterfaceIteration::Verdict::Again) break;
+  }
+  const auto guess = iteration_.guess();
+  bool any = false;
+  for (double g : guess) any = any || g != 0.0;
+  if (any) {
+    ++steps_with_links_;
+    iterations_ += iterations;
+    iterations_max_ = std::max(iterations_max_, iterations);
+  }
+  std::vector<NodalForces> none(std::size_t(scene_.size()));
+  forces_ = with(none, guess);
+}
+
+nlohmann::json ContactLoads::report() const {
+  nlohmann::json j = {{"enabled", enabled()}};
+  if (!enabled()) return j;
+  const auto& s = model_->settings();
+  j["q_bar"] = s.q_bar;
+  j["cutoff_over_radius"] = s.cutoff_over_radius;
+  j["length_over_radius"] = s.length_over_radius;
+  j["contact_scale_per_radius"] = model_->contact_scale(1.0);
+  j["friction"] = s.friction;
+  j["tolerance"] = s.tolerance;
+  j["steps"] = steps_;
+  j["steps_with_links"] = steps_with_links_;
+  j["iterations_mean"] =
+      steps_with_links_ > 0 ? double(iterations_) / double(steps_with_links_) : 0.0;
+  j["iterations_max"] = iterations_max_;
+  j["unconverged_steps"] = unconverged_;
+  j["links_max"] = links_max_;
+  j["contact_links_max"] = contact_links_max_;
+  j["min_link_gap"] = min_gap_ < 1e300 ? nlohmann::json(min_gap_) : nlohmann::json(nullptr);
+  j["seconds_search_and_forces"] = search_s_;
+  j["seconds_resolves"] = solve_s_;
+  j["search_seconds_per_particle_step"] =
+      steps_ > 0 ? search_s_ / double(steps_) / double(scene_.size()) : 0.0;
+  return j;
+}
+
+}  // namespace lbfea::solid

@@ -1,0 +1,67 @@
+// Near-contact forces on the coupled particles (paper 2.5) and the time level they act at (2.19).
+// The model is coupling_protocol/contact/near_contact.hpp; this room gives it the particles'
+// surfaces and the box's walls, spreads each link's force to the nodes of the two crossed triangles
+// as the fluid's link forces are spread (solid.spreading), and steps the particles with it.
+//
+// (2.19): the force must be the one at t + 1. Explicit use of the gap and approach velocity at t is
+// unstable for approaching deformable particles, and solving the fluid and the solid together is
+// too costly; so, inside the solid step, with the fluid's loads F^(B) t+1/2 fixed:
+//   dF_0 = dF(state at t);  repeat: step from t under F^(B) + dF_k -> trial state at t + 1,
+//   dF(trial) is the answer; Aitken-relaxed (coupling_protocol/interface/interface_iteration.hpp)
+//   until |dF(trial) - dF_k| <= contact.tolerance |dF(trial)|, at most contact.max_iterations.
+// Each iteration is one Newmark step of every particle: K' is factorised once per type, so it is a
+// re-solve. A step with no link at t nor at t + 1 costs the two pair searches only.
+// Velocity scale of A_c: contact.velocity_scale, else the shear rate times the largest particle
+// radius (paper: gamma-dot R in shear); a scene with neither is refused at validation.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "coupling_protocol/contact/near_contact.hpp"
+#include "coupling_protocol/interface/flow_scales.hpp"
+#include "coupling_protocol/interface/interface_iteration.hpp"
+#include "solid_fea/coupled/loads.hpp"
+#include "solid_fea/coupled/scene.hpp"
+
+namespace lbfea::solid {
+
+/// InputError when [contact] is enabled but no velocity scale can be had for A_c.
+void check_contact_case(const coupling::Case& c, const coupling::protocol::FlowScales& flow);
+
+class ContactLoads {
+ public:
+  ContactLoads(const coupling::Case& c, const CoupledScene& scene,
+               const coupling::protocol::FlowScales& flow, LoadSettings spreading);
+  bool enabled() const { return model_ && model_->settings().enabled; }
+
+  /// One step of `sys` from its state at t under the fluid's loads plus the near-contact forces
+  /// at t + 1 (iterated as above). Without the model: sys.step(fluid).
+  void step(ParticleSystem& sys, const std::vector<NodalForces>& fluid, long step);
+
+  /// The near-contact forces of the accepted iterate, spread to the nodes (one per particle).
+  const std::vector<NodalForces>& forces() const { return forces_; }
+  nlohmann::json report() const;
+
+ private:
+  /// The model on the particles of `sys` now, spread to nodal forces (a flat vector, 3 per node).
+  std::vector<double> evaluate(const ParticleSystem& sys, long step);
+  std::vector<NodalForces> with(const std::vector<NodalForces>& fluid,
+                                std::span<const double> contact) const;
+
+  const CoupledScene& scene_;
+  LoadSettings spreading_;
+  std::optional<coupling::contact::NearContact> model_;
+  std::vector<double> radius_;
+  std::vector<long> offset_;  ///< first entry of each particle in the flat vector
+  coupling::protocol::InterfaceIteration iteration_;
+  std::vector<NodalForces> forces_;
+  // Figures for the summary.
+  long steps_ = 0, steps_with_links_ = 0, iterations_ = 0, iterations_max_ = 0, unconverged_ = 0;
+  std::int64_t links_max_ = 0, contact_links_max_ = 0;
+  double min_gap_ = 1e300, search_s_ = 0, solve_s_ = 0;
+};
+
+}  // namespace lbfea::solid
