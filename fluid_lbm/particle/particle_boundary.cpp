@@ -392,8 +392,11 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     }
     state_[p].end = cuts_.size();
   }
-  // A lattice link belongs to at most one surface, and two surfaces must stay a lattice spacing
-  // apart along every lattice line through a fluid node between them.
+  // A lattice link belongs to at most one surface, and (without a near-contact model) two
+  // surfaces must stay a lattice spacing apart along every lattice line through a fluid node
+  // between them. With the model, a link that grazes one surface on its way into another (gaps of
+  // a fraction of a spacing) bounces back from the surface it meets first.
+  if (allow_close_) u.shared = drop_shared_links(close);
   for (const auto& [p, q] : close) refuse_close_links(p, q, solver.time());
   u.links = std::int64_t(links_.size());
   link_mass_rate_ = 0.0;
@@ -451,6 +454,41 @@ std::vector<std::pair<std::size_t, std::size_t>> ParticleBoundary::close_pairs(
   return pairs;
 }
 
+std::int64_t ParticleBoundary::drop_shared_links(
+    const std::vector<std::pair<std::size_t, std::size_t>>& close) {
+  std::vector<char> drop(cuts_.size(), 0);
+  std::int64_t dropped = 0;
+  for (const auto& [p, q] : close) {
+    std::unordered_map<std::int64_t, std::size_t> at;
+    for (std::size_t k = state_[p].begin; k < state_[p].end; ++k)
+      at.emplace(cuts_[k].node * Q + cuts_[k].dir, k);
+    for (std::size_t k = state_[q].begin; k < state_[q].end; ++k) {
+      const auto it = at.find(cuts_[k].node * Q + cuts_[k].dir);
+      if (it == at.end()) continue;
+      drop[cuts_[k].q < cuts_[it->second].q ? it->second : k] = 1;
+      ++dropped;
+    }
+  }
+  if (dropped == 0) return 0;
+  std::size_t n = 0;
+  for (State& st : state_) {
+    const std::size_t begin = n;
+    for (std::size_t k = st.begin; k < st.end; ++k) {
+      if (drop[k]) continue;
+      cuts_[n] = cuts_[k];
+      points_[n] = points_[k];
+      links_[n] = links_[k];
+      ++n;
+    }
+    st.begin = begin;
+    st.end = n;
+  }
+  cuts_.resize(n);
+  points_.resize(n);
+  links_.resize(n);
+  return dropped;
+}
+
 void ParticleBoundary::refuse_shared_nodes(std::size_t p, std::size_t q,
                                            const std::vector<std::int64_t>& a,
                                            const std::vector<std::int64_t>& b, long step) const {
@@ -463,9 +501,9 @@ void ParticleBoundary::refuse_shared_nodes(std::size_t p, std::size_t q,
       "their surfaces enclose " + std::to_string(both.size()) +
           " lattice node(s) in common, e.g. node (" + std::to_string(x[0]) + "," +
           std::to_string(x[1]) + "," + std::to_string(x[2]) +
-          "): the particles overlap; lbfea has no near-contact model yet (paper section 2.5), so "
-          "particles "
-          "must stay more than a lattice spacing apart: place them further apart or slow the flow");
+          "): the particles overlap; without the near-contact model ([contact] enabled = true, "
+          "paper 2.5) particles must stay more than a lattice spacing apart, and with it this means "
+          "the model did not hold them apart: place them further apart or slow the flow");
 }
 
 void ParticleBoundary::refuse_close_links(std::size_t p, std::size_t q, long step) const {
@@ -483,9 +521,9 @@ void ParticleBoundary::refuse_close_links(std::size_t p, std::size_t q, long ste
         "particles too close", step, "particles " + std::to_string(p) + " and " + std::to_string(q),
         what + " at node (" + std::to_string(x[0]) + "," + std::to_string(x[1]) + "," +
             std::to_string(x[2]) + ") along direction " + std::to_string(l.dir) +
-            "; lbfea has no near-contact model yet (paper section 2.5), so particle surfaces must "
-            "stay a "
-            "lattice spacing apart: place them further apart or slow the flow");
+            "; without the near-contact model ([contact] enabled = true, paper 2.5) particle "
+            "surfaces must stay a lattice spacing apart: place them further apart, slow the flow "
+            "or enable [contact]");
   };
   for (const LinkCut& l : cuts(q)) {
     if (find(l.node * Q + l.dir))

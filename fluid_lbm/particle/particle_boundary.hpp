@@ -27,10 +27,12 @@
 // Coordinates: the solver's frame, node (i, j, k) at (i + 1/2, j + 1/2, k + 1/2), box faces at
 // 0 and n, lattice units. Surfaces may straddle periodic faces (unwrapped coordinates).
 // Two particles: a lattice link (node, direction) belongs to at most one surface and a node to at
-// most one inside (nor passes from one inside to the other in one update); two surfaces closer
-// than a lattice spacing along a lattice line through a fluid node (the link-wise gap of section
-// 2.5), or closer than that, stop the run with a NumericalInstability naming both ("particles too
-// close", "particle overlap") until the near-contact model of section 2.5 exists. Only pairs whose
+// most one inside (nor passes from one inside to the other in one update). Without the near-contact
+// model two surfaces closer than a lattice spacing along a lattice line through a fluid node (the
+// link-wise gap of section 2.5), or closer than that, stop the run with a NumericalInstability
+// naming both ("particles too close", "particle overlap"). With it ([contact], allow_close_surfaces)
+// only overlaps stop the run, and a link two surfaces cut bounces back from the nearer crossing.
+// Only pairs whose
 // bounding boxes come within a link length are compared, so a scene of separated particles pays for
 // the box test alone. Limits: one step per update (links follow the surface each step); the
 // reference density rho0 = 1 in the (2.14) term; a solid particle must stay more than one spacing
@@ -84,6 +86,7 @@ struct BoundaryUpdate {
       0;  ///< fluid-to-solid links the ray cast missed (degenerate grazing), added
   std::int64_t grazing = 0;  ///< membranes: lattice links crossing twice, both ends given one u_b
   double mass_added = 0.0, mass_removed = 0.0;
+  std::int64_t shared = 0;  ///< near contact: links two surfaces cut, given to the nearer crossing
 };
 
 /// How link forces are spread to the surface nodes (section 2.4): the protocol's, so the fluid and
@@ -164,6 +167,9 @@ class ParticleBoundary {
   /// cut opposite links of one fluid node closer than a lattice spacing apart (the link-wise gap
   /// (q_p + q_q) |c_i| of paper 2.5).
   void refuse_close_links(std::size_t p, std::size_t q, long step) const;
+  /// With close surfaces allowed: a (node, direction) two surfaces cut goes to the crossing nearer
+  /// the node; the other is dropped. Returns how many were dropped.
+  std::int64_t drop_shared_links(const std::vector<std::pair<std::size_t, std::size_t>>& close);
 
   FluidParams fluid_;
   LatticeExtent lattice_;
