@@ -24,7 +24,8 @@ enum class Study {
   CapsuleShear,
   InflatedSphere,
   SettlingSphere,
-  SphereStresslet  // coupled (coupled/verification.hpp)
+  SphereStresslet,  // coupled (coupled/verification.hpp)
+  PairPassing        // coupled: two particles passing in shear (paper 2.5's near contact)
 };
 
 /// The word of each value, in the order the schema lists them.
@@ -56,7 +57,7 @@ struct Words<Analysis> {
 };
 template <>
 struct Words<Study> {
-  static constexpr std::array<std::pair<Study, const char*>, 8> table{
+  static constexpr std::array<std::pair<Study, const char*>, 9> table{
       {{Study::None, "none"},
        {Study::ShellInflation, "shell_inflation"},
        {Study::ShellBreathing, "shell_breathing"},
@@ -64,7 +65,8 @@ struct Words<Study> {
        {Study::CapsuleShear, "capsule_shear"},
        {Study::InflatedSphere, "inflated_sphere"},
        {Study::SettlingSphere, "settling_sphere"},
-       {Study::SphereStresslet, "sphere_stresslet"}}};
+       {Study::SphereStresslet, "sphere_stresslet"},
+       {Study::PairPassing, "pair_passing"}}};
 };
 
 template <class E>

@@ -139,6 +139,50 @@ void evaluate_settling(const StudyInputs& in, json& m) {
       "sqrt(2) L (high), L the channel side";
 }
 
+void check_pair(const Case& c) {
+  if (c.tables("solid.particle").size() != 2)
+    c.table("solid").fail("verify", "pair_passing needs exactly two [[solid.particle]]");
+  need_shear(c, "pair_passing");
+}
+
+/// Two particles on crossing streamlines of a wall-bounded shear flow, placed symmetrically about
+/// the box's centre: the flow is symmetric under the half turn about the vorticity axis through the
+/// centre, so the two trajectories are too (c0 + c1 constant), and they pass without overlap (the
+/// near-contact model holds them apart). Reports the smallest gap between the undeformed shapes
+/// (centre distance less twice the equivalent radius), each particle's lateral (y) displacement from
+/// start to end, and symmetry_error, the largest |(c0 + c1)(t) - (c0 + c1)(0)| over the rows, over R.
+/// relative_error is symmetry_error (the reference is exact symmetry).
+void evaluate_pair(const StudyInputs& in, json& m) {
+  const auto& rows = in.diagnostics.rows();
+  const double R = std::cbrt(3.0 * in.scene.bodies[0].volume0 / (4.0 * 3.141592653589793));
+  Vec3 start0 = Vec3::Zero(), start1 = Vec3::Zero(), end0 = Vec3::Zero(), end1 = Vec3::Zero();
+  double gap = 1e300, asym = 0.0;
+  bool first = true;
+  for (std::size_t k = 0; k + 1 < rows.size(); k += 2) {
+    const ParticleRow &a = rows[k], &b = rows[k + 1];
+    if (a.particle != 0 || b.particle != 1 || a.step != b.step) continue;
+    if (first) {
+      start0 = a.centre;
+      start1 = b.centre;
+      first = false;
+    }
+    end0 = a.centre;
+    end1 = b.centre;
+    gap = std::min(gap, (b.centre - a.centre).norm() - 2.0 * R);
+    asym = std::max(asym, ((a.centre + b.centre) - (start0 + start1)).norm() / R);
+  }
+  m["equivalent_radius"] = R;
+  m["min_gap"] = gap;
+  m["lateral_displacement"] = {end0.y() - start0.y(), end1.y() - start1.y()};
+  m["passed"] = (end0.x() - end1.x()) * (start0.x() - start1.x()) < 0.0;
+  m["symmetry_error"] = asym;
+  m["reference"] = 0.0;
+  m["value"] = asym;
+  m["relative_error"] = asym;
+  m["reference_meaning"] =
+      "the half-turn symmetry of the pair: relative_error = max |(c0 + c1)(t) - (c0 + c1)(0)| / R";
+}
+
 }  // namespace
 
 const std::vector<CoupledStudy>& coupled_studies() {
@@ -147,6 +191,7 @@ const std::vector<CoupledStudy>& coupled_studies() {
       {Study::InflatedSphere, "3.1", check_inflated, evaluate_inflated},
       {Study::SettlingSphere, "3.3", check_settling, evaluate_settling},
       {Study::SphereStresslet, "3.5", check_stresslet, evaluate_stresslet},
+      {Study::PairPassing, "2.5", check_pair, evaluate_pair},
   };
   return table;
 }

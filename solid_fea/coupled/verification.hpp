@@ -6,6 +6,8 @@
 //   inflated_sphere  3.1  Delta R = P R^2 (1 - nu) / (2 E t), P the mean outward traction
 //   settling_sphere  3.3  U / U0 within the Haberman & Sayre tube bracket of the square duct
 //   sphere_stresslet 3.5  S12 = (5/6) pi mu D^3 E12 (Batchelor & Green 1972, dilute)
+//   pair_passing     2.5  two particles passing in wall-bounded shear: no overlap, the half-turn
+//                         symmetry of their trajectories, the smallest gap and lateral shift
 // Averages are over the summary's window (solid.average_steps). docs/formulas.md gives each
 // reference's definitions and range.
 #pragma once

@@ -189,9 +189,10 @@ TEST(StabilityAdvice, MembraneMassLimitScalesWithTheMeshSquared) {
   EXPECT_LT(membrane_areal_mass_limit(1.5), 6.0);
 }
 
-TEST(Verification, CoupledStudiesAreTheFourPaperChecks) {
-  // Guards the table: the paper's four coupled checks (3.1, 3.2, 3.3, 3.5), each once, none of the
-  // standalone studies, each with a check and an evaluation.
+TEST(Verification, CoupledStudiesAreTheFourPaperChecksAndThePair) {
+  // Guards the table: the paper's four coupled checks (3.1, 3.2, 3.3, 3.5) and the passing pair of
+  // the near-contact model (2.5), each once, none of the standalone studies, each with a check and
+  // an evaluation.
   std::vector<Study> ids;
   for (const CoupledStudy& s : coupled_studies()) {
     ids.push_back(s.id);
@@ -200,7 +201,8 @@ TEST(Verification, CoupledStudiesAreTheFourPaperChecks) {
   }
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids, (std::vector<Study>{Study::CapsuleShear, Study::InflatedSphere,
-                                     Study::SettlingSphere, Study::SphereStresslet}));
+                                     Study::SettlingSphere, Study::SphereStresslet,
+                                     Study::PairPassing}));
 }
 
 namespace {
