@@ -239,11 +239,16 @@ std::string H5Reader::attribute_string(const std::string& name) const {
 XdmfSeries::XdmfSeries(fs::path xmf_path, std::string collection_name)
     : path_(std::move(xmf_path)), name_(std::move(collection_name)) {}
 
-void XdmfSeries::add_step(double time, const std::string& grid_xml) {
+void XdmfSeries::add_step(double time, const std::string& grid_children_xml) {
+  // The format allows one Uniform grid per time step inside a temporal collection; a caller's own
+  // <Grid> would nest a grid in a Uniform grid, which ParaView's readers do not open.
+  if (grid_children_xml.find("<Grid") != std::string::npos)
+    throw std::logic_error("XdmfSeries::add_step: pass the grid's children, not a <Grid>");
   std::ostringstream g;
   g.precision(17);
-  g << "      <Grid GridType=\"Uniform\">\n        <Time Value=\"" << time << "\"/>\n"
-    << grid_xml << "      </Grid>\n";
+  g << "      <Grid Name=\"" << name_ << "\" GridType=\"Uniform\">\n"
+    << "        <Time Value=\"" << time << "\"/>\n"
+    << grid_children_xml << "      </Grid>\n";
   grids_.push_back(g.str());
   std::ostringstream os;
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
@@ -260,7 +265,7 @@ std::string xdmf_data_item(const std::string& h5_file_name, const std::string& d
   os << "<DataItem Dimensions=\"";
   for (std::size_t i = 0; i < dims.size(); ++i) os << (i ? " " : "") << dims[i];
   os << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
-     << h5_file_name << ":" << dataset << "</DataItem>";
+     << h5_file_name << ":" << (dataset.starts_with('/') ? "" : "/") << dataset << "</DataItem>";
   return os.str();
 }
 

@@ -65,14 +65,18 @@ class H5Reader {
   long file_ = -1;
 };
 
-/// An XDMF 3 temporal collection. Each step adds one uniform <Grid>; the caller gives the grid's
-/// inner XML (its <Topology>, <Geometry> and <Attribute> elements, with DataItems pointing into
-/// that step's .h5 file by a path relative to the .xmf), and the <Time> is added here. The whole
-/// .xmf is rewritten atomically after each add, so ParaView can open it while the run goes on.
+/// An XDMF 3 temporal collection that both of ParaView's XDMF readers open ("XDMF Reader" and the
+/// XDMF3 readers): the Domain holds one Collection grid (CollectionType Temporal), and that holds
+/// one Uniform <Grid> per step, which this class writes with its <Time>. The caller gives only the
+/// grid's children (its <Topology>, <Geometry> and <Attribute> elements, with DataItems pointing
+/// into that step's .h5 file by a path relative to the .xmf, see xdmf_data_item); a <Grid> among
+/// them would nest grids, which the format does not allow, and is refused (std::logic_error). The
+/// whole .xmf is rewritten atomically after each add, so ParaView can open it while the run goes
+/// on.
 class XdmfSeries {
  public:
   XdmfSeries(std::filesystem::path xmf_path, std::string collection_name);
-  void add_step(double time, const std::string& grid_xml);
+  void add_step(double time, const std::string& grid_children_xml);
   const std::filesystem::path& path() const { return path_; }
 
  private:
@@ -82,7 +86,8 @@ class XdmfSeries {
 };
 
 /// XML of a <DataItem> pointing at "file.h5:/dataset" with the given dims and number type
-/// ("Float" with precision 8 or 4, "Int" with 4 or 8).
+/// ("Float" with precision 8 or 4, "Int" with 4 or 8). The dataset's path is absolute in the file
+/// whether or not `dataset` starts with '/'.
 std::string xdmf_data_item(const std::string& h5_file_name, const std::string& dataset,
                            const std::vector<std::uint64_t>& dims, const std::string& number_type,
                            int precision);

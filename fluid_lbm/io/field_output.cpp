@@ -24,22 +24,18 @@ std::filesystem::path FieldOutput::write(const FluidSolver& s, const std::string
   h5.attribute("time", double(s.time()));
   h5.commit();
   if (tag.empty()) {
+    // The step's Uniform grid and its <Time> are XdmfSeries' (one grid per step, no nesting).
     std::ostringstream xml;
-    xml << "<Grid Name=\"fluid\" GridType=\"Uniform\">\n"
-        << "  <Time Value=\"" << s.time() << "\"/>\n"
-        << "  <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << g.nz << " " << g.ny << " "
-        << g.nx << "\"/>\n"
-        << "  <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
-        << "    <DataItem Dimensions=\"3\" Format=\"XML\">0.5 0.5 0.5</DataItem>\n"
-        << "    <DataItem Dimensions=\"3\" Format=\"XML\">1 1 1</DataItem>\n"
-        << "  </Geometry>\n"
-        << "  <Attribute Name=\"density\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        << coupling::io::xdmf_data_item(name, "density", dims, "Float", 8) << "\n"
-        << "  </Attribute>\n"
-        << "  <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n"
-        << coupling::io::xdmf_data_item(name, "velocity", vdims, "Float", 8) << "\n"
-        << "  </Attribute>\n"
-        << "</Grid>";
+    xml << "        <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << g.nz << " " << g.ny
+        << " " << g.nx << "\"/>\n"
+        << "        <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+        << "          <DataItem Dimensions=\"3\" Format=\"XML\">0.5 0.5 0.5</DataItem>\n"
+        << "          <DataItem Dimensions=\"3\" Format=\"XML\">1 1 1</DataItem>\n"
+        << "        </Geometry>\n"
+        << "        <Attribute Name=\"density\" AttributeType=\"Scalar\" Center=\"Node\">"
+        << coupling::io::xdmf_data_item(name, "/density", dims, "Float", 8) << "</Attribute>\n"
+        << "        <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">"
+        << coupling::io::xdmf_data_item(name, "/velocity", vdims, "Float", 8) << "</Attribute>\n";
     series_.add_step(double(s.time()), xml.str());
   }
   return dir_ / name;

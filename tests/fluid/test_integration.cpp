@@ -8,9 +8,12 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <sys/wait.h>
 #include <nlohmann/json.hpp>
+
+#include "../common/xdmf_structure.hpp"
 
 namespace fs = std::filesystem;
 
@@ -65,11 +68,17 @@ TEST(FluidExecutable, TaylorGreenCaseWritesSeriesAndViscosity) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
   for (const auto& e : fs::directory_iterator(out))
     EXPECT_NE(e.path().extension(), ".tmp") << e.path();
-  std::ifstream xmf(out / "fields.xmf");
-  std::stringstream text;
-  text << xmf.rdbuf();
-  EXPECT_NE(text.str().find("fields_00000750.h5:"), std::string::npos);
-  EXPECT_NE(text.str().find("Name=\"velocity\""), std::string::npos);
+  // One Uniform grid per output step, nothing nested, density and velocity in each (issue 17).
+  const auto st = lbfea::test::scan_xdmf_file(out / "fields.xmf");
+  EXPECT_TRUE(st.ok()) << st.error;
+  ASSERT_EQ(st.steps.size(), 5u);  // steps 0, 250, ..., 1000
+  EXPECT_EQ(st.steps[3].time, "750");
+  for (const auto& step : st.steps) {
+    EXPECT_EQ(step.grids_inside, 0);
+    EXPECT_EQ(step.attributes, (std::vector<std::string>{"density", "velocity"}));
+  }
+  EXPECT_EQ(st.steps[3].hdf_paths, (std::vector<std::string>{"fields_00000750.h5:/density",
+                                                             "fields_00000750.h5:/velocity"}));
 }
 
 // Guards the blow-up path: a vortex at tau -> 1/2 and high speed trips the Mach check; exit 3,
@@ -110,6 +119,15 @@ TEST(FluidExecutable, MembranePressureCaseReportsForceAndWritesMeshes) {
   EXPECT_EQ(s["metrics"]["particles"].size(), 1u);
   for (const char* f : {"particles_00000200.h5", "particles.xmf", "fields_00000200.h5"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
+  // Both series with one Uniform grid per step and nothing nested (issue 17).
+  for (const char* f : {"particles.xmf", "fields.xmf"}) {
+    const auto st = lbfea::test::scan_xdmf_file(out / f);
+    EXPECT_TRUE(st.ok()) << f << ": " << st.error;
+  }
+  const auto p = lbfea::test::scan_xdmf_file(out / "particles.xmf");
+  ASSERT_FALSE(p.steps.empty());
+  EXPECT_EQ(p.steps.back().attributes,
+            (std::vector<std::string>{"velocity", "link_force", "particle"}));
 }
 
 // Guards the periodic-array drag case end to end: the sphere carries the body force

@@ -1,11 +1,15 @@
 // HDF5 and XDMF output: a file appears only when complete (temporary name, then rename), reads back
-// exactly, and an abandoned file leaves nothing behind.
+// exactly, and an abandoned file leaves nothing behind; the XDMF series has the structure
+// ParaView's readers open.
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
+
+#include "../common/xdmf_structure.hpp"
 
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/io/h5.hpp"
@@ -64,19 +68,71 @@ TEST(H5, CorruptFileIsInputError) {
   EXPECT_THROW(io::H5Reader r(p), InputError);
 }
 
-TEST(Xdmf, SeriesGrowsAndStaysWellFormed) {
+// Guards the series' structure (issue 17): one temporal collection holding one Uniform grid per
+// step with its <Time>, no grid nested in a step's grid, the file complete after every add.
+TEST(Xdmf, SeriesHoldsOneUniformGridPerStep) {
   fs::path x = temp_dir() / "series.xmf";
   io::XdmfSeries s(x, "fluid");
-  s.add_step(0.0, "        <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"2 2 2\"/>\n");
-  s.add_step(10.0, "        <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"2 2 2\"/>\n");
+  const std::string children =
+      "        <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"2 2 2\"/>\n"
+      "        <Attribute Name=\"density\" AttributeType=\"Scalar\" Center=\"Node\">" +
+      io::xdmf_data_item("a.h5", "density", {2, 2, 2}, "Float", 8) + "</Attribute>\n";
+  s.add_step(0.0, children);
+  s.add_step(10.0, children);
   std::ifstream in(x);
   std::stringstream ss;
   ss << in.rdbuf();
-  std::string text = ss.str();
-  EXPECT_NE(text.find("CollectionType=\"Temporal\""), std::string::npos);
-  EXPECT_NE(text.find("<Time Value=\"10\"/>"), std::string::npos);
+  const std::string text = ss.str();
   EXPECT_EQ(text.find("</Xdmf>"), text.size() - 8);
-  EXPECT_EQ(io::xdmf_data_item("a.h5", "/rho", {4, 3}, "Float", 8),
-            "<DataItem Dimensions=\"4 3\" NumberType=\"Float\" Precision=\"8\" "
-            "Format=\"HDF\">a.h5:/rho</DataItem>");
+  const auto st = lbfea::test::scan_xdmf(text);
+  EXPECT_TRUE(st.ok()) << st.error << "\n" << text;
+  EXPECT_EQ(st.collections, 1);
+  ASSERT_EQ(st.steps.size(), 2u);
+  EXPECT_EQ(st.steps[1].time, "10");
+  for (const auto& step : st.steps) {
+    EXPECT_EQ(step.grids_inside, 0);
+    EXPECT_EQ(step.attributes, std::vector<std::string>{"density"});
+    EXPECT_EQ(step.hdf_paths, std::vector<std::string>{"a.h5:/density"});
+  }
+}
+
+// Guards the caller's side of that contract: a <Grid> passed as a step's children would nest
+// grids, and is refused before anything is written.
+TEST(Xdmf, SeriesRefusesANestedGrid) {
+  fs::path x = temp_dir() / "nested.xmf";
+  io::XdmfSeries s(x, "fluid");
+  EXPECT_THROW(s.add_step(0.0, "<Grid GridType=\"Uniform\"></Grid>\n"), std::logic_error);
+  EXPECT_FALSE(fs::exists(x));
+}
+
+// Guards the HDF path of a DataItem: always "file.h5:/dataset", the dataset absolute in the file,
+// whether or not the caller wrote the leading '/'.
+TEST(Xdmf, DataItemNamesAnAbsoluteDataset) {
+  const std::string item =
+      "<DataItem Dimensions=\"4 3\" NumberType=\"Float\" Precision=\"8\" "
+      "Format=\"HDF\">a.h5:/rho</DataItem>";
+  EXPECT_EQ(io::xdmf_data_item("a.h5", "/rho", {4, 3}, "Float", 8), item);
+  EXPECT_EQ(io::xdmf_data_item("a.h5", "rho", {4, 3}, "Float", 8), item);
+}
+
+// Guards the scanner the output tests rely on: it sees a Uniform grid nested in a step's grid (the
+// fluid's output before issue 17) and a dataset path without its '/'.
+TEST(Xdmf, ScannerSeesNestingAndRelativePaths) {
+  const std::string nested =
+      "<Xdmf><Domain><Grid GridType=\"Collection\" CollectionType=\"Temporal\">"
+      "<Grid GridType=\"Uniform\"><Time Value=\"0\"/><Grid Name=\"fluid\" GridType=\"Uniform\">"
+      "<Time Value=\"0\"/></Grid></Grid></Grid></Domain></Xdmf>";
+  const auto a = lbfea::test::scan_xdmf(nested);
+  EXPECT_TRUE(a.well_formed);
+  ASSERT_EQ(a.steps.size(), 1u);
+  EXPECT_EQ(a.steps[0].grids_inside, 1);
+  EXPECT_FALSE(a.ok());
+  const std::string relative =
+      "<Xdmf><Domain><Grid GridType=\"Collection\" CollectionType=\"Temporal\">"
+      "<Grid GridType=\"Uniform\"><Time Value=\"0\"/><Attribute Name=\"rho\">"
+      "<DataItem Format=\"HDF\">a.h5:rho</DataItem></Attribute></Grid></Grid></Domain></Xdmf>";
+  const auto b = lbfea::test::scan_xdmf(relative);
+  EXPECT_TRUE(b.well_formed);
+  EXPECT_EQ(b.steps.at(0).hdf_paths, std::vector<std::string>{"a.h5:rho"});
+  EXPECT_FALSE(b.ok());
 }

@@ -8,8 +8,11 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "../common/xdmf_structure.hpp"
 
 namespace fs = std::filesystem;
 
@@ -156,6 +159,13 @@ TEST(SolidCases, TransientRbcPulse) {
   std::ifstream x(out / "surfaces.xmf");
   std::string xmf((std::istreambuf_iterator<char>(x)), {});
   EXPECT_NE(xmf.find("TopologyType=\"Triangle\""), std::string::npos);
+  // One Uniform grid per output step, nothing nested (issue 17).
+  const auto st = lbfea::test::scan_xdmf(xmf);
+  EXPECT_TRUE(st.ok()) << st.error;
+  ASSERT_EQ(st.steps.size(), 3u);  // steps 0, 50, 100
+  EXPECT_EQ(st.steps.back().attributes,
+            (std::vector<std::string>{"velocities", "forces", "particle"}));
+  EXPECT_EQ(st.steps.back().hdf_paths.front(), "surfaces_00000100.h5:/triangles");
   const auto& m = s["metrics"];
   std::printf(
       "rbc pulse: linear_momentum_change %.3g, angular_momentum_change %.3g, centre_drift %.3g, "
