@@ -147,8 +147,9 @@ coupling::RunResult SolidParticipant::run() {
       },
       [](const coupling::NumericalInstability& e) { return e.where(); },
       [&](bool unstable) { keep_last_good(unstable); });
-  if (cadence_.output == 0 || step_ % cadence_.output != 0)
-    writer_.write(scene_.system, step_, loads_.forces());
+  // The loop stops before observing its last step, so that state is not written yet, whatever the
+  // output interval (the fluid writes its fields there too: the two series end together).
+  writer_.write(scene_.system, step_, loads_.forces());
   diagnostics_.write_csv(ctx_.folder.dir() / "particles.csv");
   return report();
 }

@@ -22,6 +22,7 @@ Bounds and where they come from (the case files state the measured figures):
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -65,6 +66,14 @@ with tempfile.TemporaryDirectory() as tmp:
         # that cross the deforming membrane twice share one u_b, fluid_lbm/particle/particle_boundary.cpp).
         dm = s["metrics"]["fluid"]["mass_bookkeeping_error"]
         check("capsule_shear.fluid_mass", abs(dm) < 1e-12, f"relative mass change {dm:.2e} (|.| < 1e-12)")
+        # The fields and the surfaces open together in ParaView: both series hold the same steps,
+        # the last one included (the solid once stopped one output short of the fluid).
+        series = {}
+        for side, name in (("fluid", "fields.xmf"), ("solid", "surfaces.xmf")):
+            with open(os.path.join(tmp, "capsule", side, name)) as f:
+                series[side] = re.findall(r'<Time Value="([^"]*)"', f.read())
+        check("capsule_shear.output_steps", series["fluid"] == series["solid"] and series["fluid"][-1] == "4000",
+              f"fluid {series['fluid']}, solid {series['solid']} (equal, ending at 4000)")
     s = run("inflated_sphere", os.path.join(tmp, "inflated"))
     if s:
         m = s["metrics"]["solid"]
