@@ -35,3 +35,7 @@ endif()
 if(TARGET lbfea::solid)
   add_subdirectory(solid)
 endif()
+# What ParaView's readers load from each kind of output (needs both solvers, and pvpython to run).
+if(TARGET lbfea-fluid AND TARGET lbfea-solid)
+  add_subdirectory(paraview)
+endif()
