@@ -42,10 +42,16 @@ void add_contact_section(Schema& schema) {
       .def(d.friction)
       .at_least(0)
       .help("mu_SF of (2.18); 1 leaves the contact force unchanged");
+  s.boolean("continuous")
+      .def(d.continuous)
+      .help(
+          "contact term A_c (exp((g_c - g)/sigma_c) - 1), continuous at g_c, instead of the "
+          "paper's A_c exp(...), which jumps there (its t + 1 iteration then may not converge)");
   s.real("tolerance")
       .def(d.tolerance)
       .greater_than(0)
-      .help("the t + 1 iteration of (2.19) stops at |F_k - F_(k-1)| <= tolerance |F_k|");
+      .help(
+          "the t + 1 iteration of (2.19) stops at |F_k - F_(k-1)| <= tolerance max(|F_k|, A_c)");
   s.integer("max_iterations")
       .def(d.max_iterations)
       .at_least(1)
@@ -62,6 +68,7 @@ ContactSettings read_contact(const Case& c) {
   s.length_over_radius = t.real("length_over_radius");
   s.velocity_scale = t.real("velocity_scale");
   s.friction = t.real("friction");
+  s.continuous = t.boolean("continuous");
   s.tolerance = t.real("tolerance");
   s.max_iterations = t.integer("max_iterations");
   return s;
@@ -362,7 +369,8 @@ Vec NearContact::link_force(const std::array<int, 3>& c, double g, const Vec& u_
         if (den > 0.1) phi = (dot(n_a, e) + settings_.friction * dot(t, e)) / den;
       }
     }
-    con = contact_scale(R) * std::exp((g_c - g) / (settings_.length_over_radius * R)) * phi;
+    const double e = std::exp((g_c - g) / (settings_.length_over_radius * R));
+    con = contact_scale(R) * (settings_.continuous ? e - 1.0 : e) * phi;
   }
   if (lubrication) *lubrication = lub;
   if (contact) *contact = con;

@@ -68,6 +68,10 @@ ContactLoads::ContactLoads(const coupling::Case& c, const CoupledScene& scene,
   for (std::size_t k = 0; k < 6; ++k) walls[k] = flow.wall_velocity[k];
   model_.emplace(s, contact::Box::from_region(box, walls), flow.viscosity,
                  velocity_scale(c, scene, flow), topo);
+  tolerance_ = s.tolerance;
+  double rmin = 1e300;
+  for (double r : radius_) rmin = std::min(rmin, r);
+  force_scale_ = model_->contact_scale(rmin);
 }
 
 std::vector<double> ContactLoads::evaluate(const ParticleSystem& sys, long step) {
@@ -145,17 +149,34 @@ void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& flu
   const ParticleSystem start = sys;
   iteration_.start(evaluate(sys, step));
   long iterations = 0;
+  std::vector<double> used;
   for (;;) {
     sys = start;
+    used.assign(iteration_.guess().begin(), iteration_.guess().end());
     const auto t0 = clock_type::now();
-    sys.step(with(fluid, iteration_.guess()));
+    sys.step(with(fluid, used));
     solve_s_ += since(t0);
     ++iterations;
-    const auto verdict = iteration_.answer(evaluate(sys, next));
-    if (verdict == proto::InterfaceIteration::Verdict::Limit) ++unconverged_;
+    const std::vector<double> answer = evaluate(sys, next);
+    // Converged when the force used is the force of the state it gave, to the tolerance relative
+    // to that force or, where it is small (the lubrication dashpot changes sign as a pair turns
+    // from approaching to separating), to the model's force scale A_c = 6 pi mu R U.
+    double r = 0, a = 0;
+    for (std::size_t i = 0; i < answer.size(); ++i) {
+      r += (answer[i] - used[i]) * (answer[i] - used[i]);
+      a += answer[i] * answer[i];
+    }
+    r = std::sqrt(r);
+    const double scale = std::max(std::sqrt(a), force_scale_);
+    if (r <= tolerance_ * scale) break;
+    const auto verdict = iteration_.answer(answer);
+    if (verdict == proto::InterfaceIteration::Verdict::Limit) {
+      ++unconverged_;
+      worst_residual_ = std::max(worst_residual_, r / scale);
+    }
     if (verdict != proto::InterfaceIteration::Verdict::Again) break;
   }
-  const auto guess = iteration_.guess();
+  const std::span<const double> guess = used;
   bool any = false;
   for (double g : guess) any = any || g != 0.0;
   if (any) {
@@ -183,6 +204,10 @@ nlohmann::json ContactLoads::report() const {
       steps_with_links_ > 0 ? double(iterations_) / double(steps_with_links_) : 0.0;
   j["iterations_max"] = iterations_max_;
   j["unconverged_steps"] = unconverged_;
+  j["worst_unconverged_residual"] = worst_residual_;
+  j["worst_unconverged_residual_meaning"] =
+      "over the steps left at contact.max_iterations: |dF(end state) - dF used| / max(|dF(end "
+      "state)|, A_c)";
   j["links_max"] = links_max_;
   j["contact_links_max"] = contact_links_max_;
   j["min_link_gap"] = min_gap_ < 1e300 ? nlohmann::json(min_gap_) : nlohmann::json(nullptr);

@@ -8,7 +8,9 @@
 // too costly; so, inside the solid step, with the fluid's loads F^(B) t+1/2 fixed:
 //   dF_0 = dF(state at t);  repeat: step from t under F^(B) + dF_k -> trial state at t + 1,
 //   dF(trial) is the answer; Aitken-relaxed (coupling_protocol/interface/interface_iteration.hpp)
-//   until |dF(trial) - dF_k| <= contact.tolerance |dF(trial)|, at most contact.max_iterations.
+//   until |dF(trial) - dF_k| <= contact.tolerance max(|dF(trial)|, A_c), at most
+//   contact.max_iterations (A_c = 6 pi mu R U of the smallest particle: the floor where the
+//   dashpot's force passes through zero as a pair turns from closing to opening).
 // Each iteration is one Newmark step of every particle: K' is factorised once per type, so it is a
 // re-solve. A step with no link at t nor at t + 1 costs the two pair searches only.
 // Velocity scale of A_c: contact.velocity_scale, else the shear rate times the largest particle
@@ -61,7 +63,8 @@ class ContactLoads {
   // Figures for the summary.
   long steps_ = 0, steps_with_links_ = 0, iterations_ = 0, iterations_max_ = 0, unconverged_ = 0;
   std::int64_t links_max_ = 0, contact_links_max_ = 0;
-  double min_gap_ = 1e300, search_s_ = 0, solve_s_ = 0;
+  double min_gap_ = 1e300, search_s_ = 0, solve_s_ = 0, worst_residual_ = 0;
+  double tolerance_ = 1e-6, force_scale_ = 0;  ///< convergence: |r| <= tol max(|dF|, A_c)
 };
 
 }  // namespace lbfea::solid

@@ -16,6 +16,11 @@ Scenes (variations of cases/capsule_shear.toml, Ca_G = 0.05, rho t = 3, k = 1 un
   sub-cycling too coarse, k = 10      exit 3 within 1000 steps
   particle pushed against a wall      cases/settling_sphere.toml with gravity towards y_low: exit 3 'wall
                                       contact' before the surface is one spacing from the wall
+Near contact (paper 2.5, [contact] enabled): each runs to the end (status ok) with no overlap (the model
+stops the run on one) and its smallest link-wise gap positive (solid near_contact.min_link_gap):
+  head-on collision at 10 x the velocity scale   cases/head_on_collision.toml
+  stiff particle pushed against a wall           the settling sphere above, heavy (gravity 1e-3 towards
+                                                 y_low), held off the wall by the model
 """
 import glob
 import json
@@ -44,6 +49,11 @@ SCENES = [
     ("coarse_subcycling", CAPSULE, ["coupling.solid_substeps=10", "solid.dt=10.0"], "unstable", 1000),
     ("pushed_against_wall", "settling_sphere", ["solid.gravity=[0,-1e-3,0]", "fluid.body_force=[0,0,0]",
                                                 "solid.particle.position=[12,8,48]"], "unstable", 2000),
+    ("head_on_collision_10x", "head_on_collision", [], "contact", None),
+    ("held_off_the_wall", "settling_sphere", ["solid.gravity=[0,-1e-3,0]", "fluid.body_force=[0,0,0]",
+                                              "solid.particle.position=[12,8,48]", "contact.enabled=true",
+                                              "contact.velocity_scale=0.01", "solid.verify=none",
+                                              "run.steps=3000"], "contact", None),
 ]
 
 
@@ -84,7 +94,14 @@ with tempfile.TemporaryDirectory() as tmp:
         status = summary.get("status")
         bad = nan_files(out)
         check(name + ".no_nan_in_output", not bad, "no NaN/Inf in any HDF5 output" if not bad else str(bad[:3]))
-        if expect == "ok":
+        if expect == "contact":
+            nc = summary["metrics"]["solid"].get("near_contact", {})
+            gap = nc.get("min_link_gap")
+            check(name, p.returncode == 0 and status == "ok" and gap is not None and gap > 0,
+                  f"exit {p.returncode}, status {status}, smallest link-wise gap {gap}, "
+                  f"{nc.get('steps_with_links')} steps with links, t+1 iterations mean "
+                  f"{nc.get('iterations_mean')}, {nc.get('unconverged_steps')} left at the limit")
+        elif expect == "ok":
             err = summary["metrics"]["solid"].get("relative_error")
             check(name, p.returncode == 0 and status == "ok" and err is not None and err < 0.05,
                   f"exit {p.returncode}, status {status}, relative error {err}")
