@@ -233,3 +233,48 @@ TEST(FluidExecutable, TranslatingMembraneCaseKeepsVolumeAndMass) {
   EXPECT_NEAR(c[1].get<double>(), 12.0 + 0.005 * t, 1e-9);
   fs::remove_all(out);
 }
+
+// Paper 3.4 reduced for CI (the full case, R = 10, and its lattice-offset average are
+// scripts/validate-approach's; docs/validation/approach_table.md): cases/approaching_spheres.toml at
+// R = 5 (mesh_frequency 3, l_FEA 1.8) in a 50 x 36 x 36 box, closing at 0.004 each from gap 8 to
+// 0.1. Where the lattice resolves the gap (gap >= 1 lattice unit, 0.2 R .. R) the total force is
+// within 5 % of the exact resistance plus C_wall (measured: 3.7 % at gap 1, under 2.7 % above;
+// bounce-back's resolution error at R = 5 is of that order, fluid_lbm/README.md); the near-contact
+// part is zero above a diagonal link (sqrt 2) and positive below one link, and it grows as the gap
+// closes; the mass bookkeeping (with what the links pump through the gap) holds to round-off.
+// Below one lattice unit the total is 25-39 % low at this resolution, and not even monotone: it dips
+// from gap 1 to 0.7 (the fluid's part falls as the last lattice node leaves the gap faster than the
+// model's part grows): reported, not bounded (the 5 % target for g_c < gap < R/2 is not
+// met, see the validation table).
+TEST(FluidExecutable, ApproachingSpheresReduced) {
+  const auto out = fresh_dir("approaching_spheres");
+  std::string sets;
+  for (const char* s :
+       {"fluid.nx=50", "fluid.ny=36", "fluid.nz=36", "fluid.particle[0].radius=5.0",
+        "fluid.particle[1].radius=5.0", "fluid.particle[0].mesh_frequency=3",
+        "fluid.particle[1].mesh_frequency=3", "fluid.particle[0].centre=[16.0,18.0,18.0]",
+        "fluid.particle[1].centre=[34.0,18.0,18.0]", "fluid.particle[0].velocity=[0.004,0,0]",
+        "fluid.particle[1].velocity=[-0.004,0,0]", "run.steps=990"})
+    sets += std::string(" --set ") + s;
+  ASSERT_EQ(run((kCases / "approaching_spheres.toml").string() + sets + " --out " + out.string()),
+            0);
+  const auto s = summary(out);
+  const auto& m = s["metrics"];
+  ASSERT_EQ(m["analytic"], "approaching_spheres");
+  double last_contact = -1.0;
+  // Rows run from the smallest gap up.
+  for (const auto& row : m["approach"]) {
+    const double gap = row[0], contact = row[2], total = row[3], err = row[6];
+    std::printf("gap %5.3f  fluid %.4f  near-contact %.4f  total %.4f  error %+.3f\n", gap,
+                row[1].get<double>(), contact, total, err);
+    if (gap >= 1.0) EXPECT_LT(std::abs(err), 0.05) << "gap " << gap;
+    if (gap >= 1.5) EXPECT_EQ(contact, 0.0) << "gap " << gap;
+    if (gap < 1.0) EXPECT_GT(contact, 0.0) << "gap " << gap;
+    if (last_contact >= 0.0 && gap < 1.0) EXPECT_LT(contact, last_contact) << "gap " << gap;
+    last_contact = contact;
+    (void)total;
+  }
+  EXPECT_LT(std::abs(m["mass_bookkeeping_error"].get<double>()), 1e-12);
+  EXPECT_LT(m["mass_by_links"].get<double>(), 0.0);  // the pair squeezes mass out of the gap
+  fs::remove_all(out);
+}
