@@ -18,6 +18,12 @@ Bounds and where they come from (the case files state the measured figures):
   stresslet.*       a membrane's stresslet counts its interior viscosity: soft membrane S -> 0, stiff
                     membrane = the rigid sphere in the same box (the bounds are stated where checked).
   stability_plate   the shipped plate (m = 4) rings down.
+  pair_passing      (paper 2.5's near contact) two rigid spheres and, in pair_passing_capsules, two capsules
+                    pass each other in wall-bounded shear: they pass, no overlap (smallest link-wise gap > 0;
+                    an overlap stops the run), the half-turn symmetry of the trajectories within 0.05 R (the
+                    flow and the placement are symmetric, the lattice too about the box centre: measured
+                    3e-6 and 9e-12), and the capsules shifted sideways less than the rigid spheres (they
+                    deform and slide past; measured 1.13 against 1.38).
 """
 import json
 import math
@@ -136,6 +142,22 @@ with tempfile.TemporaryDirectory() as tmp:
         q = [np.abs(d["vx"][(d["step"] >= a) & (d["step"] < a + 500)]).max() for a in (0, 500, 1000, 1500)]
         check("stability_plate.rings_down", q[1] > q[2] > q[3] and q[3] < 0.1 * 1e-4,
               "largest |v| per quarter " + ", ".join(f"{v:.2e}" for v in q) + " (decreasing, last < 1e-5)")
+    shifts = {}
+    for case in ("pair_passing", "pair_passing_capsules"):
+        s = run(case, os.path.join(tmp, case))
+        if not s:
+            continue
+        m = s["metrics"]["solid"]
+        gap = m["near_contact"]["min_link_gap"]
+        shifts[case] = m["lateral_displacement"][0]
+        check(case + ".passes", m["passed"] and gap is not None and gap > 0,
+              f"passed {m['passed']}, smallest link-wise gap {gap}, smallest centre gap - 2R {m['min_gap']:.4f}")
+        check(case + ".symmetry", m["symmetry_error"] < 0.05,
+              f"|(c0 + c1)(t) - (c0 + c1)(0)| / R at most {m['symmetry_error']:.2e} (< 0.05); lateral shift "
+              f"{m['lateral_displacement'][0]:.4f}, {m['lateral_displacement'][1]:.4f}")
+    if len(shifts) == 2:
+        check("pair_passing.capsules_shift_less", 0 < shifts["pair_passing_capsules"] < shifts["pair_passing"],
+              f"lateral shift capsules {shifts['pair_passing_capsules']:.4f} < rigid {shifts['pair_passing']:.4f}")
     s = run("settling_sphere", os.path.join(tmp, "settling"))
     if s:
         m = s["metrics"]["solid"]
