@@ -15,6 +15,9 @@ target_link_libraries(bench-lbm-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann
 # The cost of moving particles (link finding, refill, bounce-back) beside the fluid step.
 add_executable(bench-particles-bin bench/bench_particles.cpp)
 target_link_libraries(bench-particles-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)
+# The near-contact model's cost beside the fluid step, behind scripts/bench-contact.
+add_executable(bench-contact-bin bench/bench_contact.cpp)
+target_link_libraries(bench-contact-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)
 
 # The enclosure test's fill rule relies on edge functions being exactly antisymmetric and exactly
 # zero at a triangle's vertices: no fused multiply-add contraction there.

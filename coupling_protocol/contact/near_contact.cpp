@@ -392,6 +392,21 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
     throw std::logic_error("NearContact: " + std::to_string(bodies.size()) + " surfaces for " +
                            std::to_string(bodies_) + " bodies");
   orientation_.assign(bodies_, 0.0);
+  extent_.resize(bodies_);
+  for (std::size_t p = 0; p < bodies_; ++p) {
+    const Bounds b = bounds_of(bodies[p].xyz);
+    Extent& e = extent_[p];
+    e.lo = b.lo;
+    e.hi = b.hi;
+    for (int a = 0; a < 3; ++a) e.centre[a] = 0.5 * (b.lo[a] + b.hi[a]);
+    double r2 = 0.0;
+    for (std::size_t i = 0; i + 2 < bodies[p].xyz.size(); i += 3) {
+      const Vec d{bodies[p].xyz[i] - e.centre[0], bodies[p].xyz[i + 1] - e.centre[1],
+                  bodies[p].xyz[i + 2] - e.centre[2]};
+      r2 = std::max(r2, dot(d, d));
+    }
+    e.reach = std::sqrt(r2);
+  }
   std::vector<Pair> pairs;
   find_pairs(bodies, pairs);
   for (const Pair& pair : pairs) link_pair(bodies, pair, step);
@@ -417,7 +432,9 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
   std::vector<Bounds> b(bodies.size());
   double h = 0.0;
   for (std::size_t p = 0; p < bodies.size(); ++p) {
-    b[p] = bounds_of(bodies[p].xyz).grown(kLink);
+    b[p].lo = extent_[p].lo;
+    b[p].hi = extent_[p].hi;
+    b[p] = b[p].grown(kLink);
     for (int a = 0; a < 3; ++a) h = std::max(h, b[p].hi[a] - b[p].lo[a]);
   }
   if (bodies.size() < 2 || h <= 0.0) return;
@@ -482,7 +499,13 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
             if (image[a] != 0 && !wrap[a]) ok = false;
             shift[a] = double(image[a]) * double(box_.n[a]);
           }
-          if (ok && b[p].meets(b[q].shifted(shift))) pairs.push_back({p, q, shift});
+          if (!ok || !b[p].meets(b[q].shifted(shift))) continue;
+          // The bounding spheres: a face-diagonal neighbour's boxes meet where its surface is
+          // far away.
+          Vec d;
+          for (int a = 0; a < 3; ++a)
+            d[a] = extent_[q].centre[a] + shift[a] - extent_[p].centre[a];
+          if (norm(d) < extent_[p].reach + extent_[q].reach + kLink) pairs.push_back({p, q, shift});
         }
   }
 }
@@ -504,16 +527,34 @@ void NearContact::add_link(const std::vector<Surface>& bodies, ContactLink l, co
 void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step) {
   const Surface &A = bodies[pair.a], &B = bodies[pair.b];
   const Vec zero{0, 0, 0};
-  const Bounds keep =
-      bounds_of(A.xyz).grown(kLink).intersect(bounds_of(B.xyz).shifted(pair.shift).grown(kLink));
+  Bounds ba, bb;
+  ba.lo = extent_[pair.a].lo;
+  ba.hi = extent_[pair.a].hi;
+  bb.lo = extent_[pair.b].lo;
+  bb.hi = extent_[pair.b].hi;
+  const Bounds keep = ba.grown(kLink).intersect(bb.shifted(pair.shift).grown(kLink));
   for (int a = 0; a < 3; ++a)
     if (keep.lo[a] > keep.hi[a]) return;
   ++summary_.pairs;
+  // A triangle can end a gap only within a link of the other body, so within the other's bounding
+  // sphere grown by a link: for rounded bodies that is the cap facing it, not the box's slab.
+  Vec cb = extent_[pair.b].centre;
+  for (int a = 0; a < 3; ++a) cb[a] += pair.shift[a];
+  const Vec& ca = extent_[pair.a].centre;
+  auto near = [&](const Bounds& t, const Vec& c, double reach) {
+    Vec d;
+    for (int a = 0; a < 3; ++a) d[a] = std::max({t.lo[a] - c[a], 0.0, c[a] - t.hi[a]});
+    return norm(d) < reach + kLink;
+  };
   std::vector<std::size_t> ta, tb;
-  for (std::size_t t = 0; t < A.triangles.size() / 3; ++t)
-    if (triangle_bounds(A, t, zero).meets(keep)) ta.push_back(t);
-  for (std::size_t t = 0; t < B.triangles.size() / 3; ++t)
-    if (triangle_bounds(B, t, pair.shift).meets(keep)) tb.push_back(t);
+  for (std::size_t t = 0; t < A.triangles.size() / 3; ++t) {
+    const Bounds tbx = triangle_bounds(A, t, zero);
+    if (tbx.meets(keep) && near(tbx, cb, extent_[pair.b].reach)) ta.push_back(t);
+  }
+  for (std::size_t t = 0; t < B.triangles.size() / 3; ++t) {
+    const Bounds tbx = triangle_bounds(B, t, pair.shift);
+    if (tbx.meets(keep) && near(tbx, ca, extent_[pair.a].reach)) tb.push_back(t);
+  }
   if (ta.empty() || tb.empty()) return;
   const double sa = sign_of(bodies, pair.a), sb = sign_of(bodies, pair.b);
   std::vector<Hit> hits;
@@ -568,7 +609,9 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
   const Surface& S = bodies[p];
   const Wall& W = box_.walls[w];
   const int A = W.axis;
-  const Bounds bp = bounds_of(S.xyz);
+  Bounds bp;
+  bp.lo = extent_[p].lo;
+  bp.hi = extent_[p].hi;
   const double clearance = W.side == 0 ? bp.lo[A] - W.position : W.position - bp.hi[A];
   if (clearance >= kLink) return;
   ++summary_.pairs;

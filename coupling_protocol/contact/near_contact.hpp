@@ -130,6 +130,13 @@ struct ContactSummary {
   std::uint32_t min_a = 0, min_b = 0;
 };
 
+/// A body's extent this evaluation: its bounding box and the sphere about the box's centre that
+/// holds all its nodes (the pair search's two cheap tests).
+struct Extent {
+  Vec lo{0, 0, 0}, hi{0, 0, 0}, centre{0, 0, 0};
+  double reach = 0.0;
+};
+
 class NearContact {
  public:
   /// `viscosity` mu (lattice units); `velocity_scale` the scene's U when settings give none.
@@ -170,6 +177,7 @@ class NearContact {
   std::vector<std::vector<std::array<std::int32_t, 3>>> neighbours_;  ///< per body, per triangle
   std::vector<ContactLink> links_;
   std::vector<double> orientation_;  ///< per body: +1 outward winding, -1 inward, 0 not yet known
+  std::vector<Extent> extent_;       ///< per body, this evaluation
   ContactSummary summary_;
   std::size_t bodies_ = 0;
 };
