@@ -50,8 +50,7 @@ void add_contact_section(Schema& schema) {
   s.real("tolerance")
       .def(d.tolerance)
       .greater_than(0)
-      .help(
-          "the t + 1 iteration of (2.19) stops at |F_k - F_(k-1)| <= tolerance max(|F_k|, A_c)");
+      .help("the t + 1 iteration of (2.19) stops at |F_k - F_(k-1)| <= tolerance max(|F_k|, A_c)");
   s.integer("max_iterations")
       .def(d.max_iterations)
       .at_least(1)
@@ -503,8 +502,7 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
           // The bounding spheres: a face-diagonal neighbour's boxes meet where its surface is
           // far away.
           Vec d;
-          for (int a = 0; a < 3; ++a)
-            d[a] = extent_[q].centre[a] + shift[a] - extent_[p].centre[a];
+          for (int a = 0; a < 3; ++a) d[a] = extent_[q].centre[a] + shift[a] - extent_[p].centre[a];
           if (norm(d) < extent_[p].reach + extent_[q].reach + kLink) pairs.push_back({p, q, shift});
         }
   }

@@ -35,10 +35,10 @@
 // S_T the unit tangential part of U_app (0 when U_app is normal); mu_SF = 1 gives phi = 1. Where
 // the denominator is below 0.1 (a link almost in the tangent plane) phi = 1 is used.
 // A_c = 6 pi mu R U_scale with R = min(R_a, R_b) (the wall's R is the particle's).
-// The paper's contact term jumps by A_c where a link's gap crosses g_c, so the t + 1 force of (2.19)
-// need not exist: a link whose gap sits at g_c is pushed out with the force and falls back in
-// without it. Measured on cases/pair_passing.toml (two rigid spheres passing in shear): 24 % of the
-// steps with links end at contact.max_iterations, their force within 2.4 A_c of consistent, the
+// The paper's contact term jumps by A_c where a link's gap crosses g_c, so the t + 1 force of
+// (2.19) need not exist: a link whose gap sits at g_c is pushed out with the force and falls back
+// in without it. Measured on cases/pair_passing.toml (two rigid spheres passing in shear): 24 % of
+// the steps with links end at contact.max_iterations, their force within 2.4 A_c of consistent, the
 // trajectories unchanged (lateral shift 1.3835 against 1.3831 at a 1000 times looser tolerance);
 // with contact.continuous = true every step converges, in 5.3 re-solves on average (max 11), and
 // the spheres come closer (smallest gap 0.017 R instead of 0.051 R): the law is the paper's by
@@ -69,7 +69,7 @@ struct ContactSettings {
   /// false: the paper's contact term A_c exp((g_c - g)/sigma_c), which jumps from 0 to A_c at
   /// g = g_c; true: A_c (exp((g_c - g)/sigma_c) - 1), continuous there (ours, not the paper's).
   bool continuous = false;
-  double tolerance = 1e-6;  ///< t + 1 iteration: |F_k - F_{k-1}| <= tol max(|F_k|, A_c)
+  double tolerance = 1e-6;           ///< t + 1 iteration: |F_k - F_{k-1}| <= tol max(|F_k|, A_c)
   std::int64_t max_iterations = 50;  ///< t + 1 iteration: most re-solves per step
 };
 

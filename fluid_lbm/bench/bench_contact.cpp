@@ -5,8 +5,8 @@
 //   step_ms     one fluid step of the box, no particle (the bound the issue sets: link work and FEA
 //               each no more than the lattice step);
 //   contact_ms  one NearContact::evaluate of all N surfaces (the cell-list pair search, the lattice
-//               lines across every close pair, the forces); a coupled step evaluates it once at t and
-//               once per t + 1 iteration;
+//               lines across every close pair, the forces); a coupled step evaluates it once at t
+//               and once per t + 1 iteration;
 //   us/particle contact_ms / N: flat in N if the search grows with N, not N^2.
 // Usage: bench-contact-bin [--json] [--quick]
 #include <omp.h>
@@ -80,9 +80,10 @@ int main(int argc, char** argv) {
     }
     contact::ContactSettings s;
     s.enabled = true;
-    contact::NearContact nc(s, contact::Box::from_region(coupling::protocol::Region::whole(
-                                   {L, L, L}, {true, true, true})),
-                            1.0 / 6.0, 1e-3, topo);
+    contact::NearContact nc(
+        s,
+        contact::Box::from_region(coupling::protocol::Region::whole({L, L, L}, {true, true, true})),
+        1.0 / 6.0, 1e-3, topo);
     double best = 1e30;
     for (int r = 0; r < reps; ++r) {
       const auto t0 = Clock::now();

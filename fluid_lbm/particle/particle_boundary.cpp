@@ -502,7 +502,8 @@ void ParticleBoundary::refuse_shared_nodes(std::size_t p, std::size_t q,
           " lattice node(s) in common, e.g. node (" + std::to_string(x[0]) + "," +
           std::to_string(x[1]) + "," + std::to_string(x[2]) +
           "): the particles overlap; without the near-contact model ([contact] enabled = true, "
-          "paper 2.5) particles must stay more than a lattice spacing apart, and with it this means "
+          "paper 2.5) particles must stay more than a lattice spacing apart, and with it this "
+          "means "
           "the model did not hold them apart: place them further apart or slow the flow");
 }
 

@@ -30,13 +30,12 @@
 // most one inside (nor passes from one inside to the other in one update). Without the near-contact
 // model two surfaces closer than a lattice spacing along a lattice line through a fluid node (the
 // link-wise gap of section 2.5), or closer than that, stop the run with a NumericalInstability
-// naming both ("particles too close", "particle overlap"). With it ([contact], allow_close_surfaces)
-// only overlaps stop the run, and a link two surfaces cut bounces back from the nearer crossing.
-// Only pairs whose
-// bounding boxes come within a link length are compared, so a scene of separated particles pays for
-// the box test alone. Limits: one step per update (links follow the surface each step); the
-// reference density rho0 = 1 in the (2.14) term; a solid particle must stay more than one spacing
-// from a wall face (its links must end on the lattice).
+// naming both ("particles too close", "particle overlap"). With it ([contact],
+// allow_close_surfaces) only overlaps stop the run, and a link two surfaces cut bounces back from
+// the nearer crossing. Only pairs whose bounding boxes come within a link length are compared, so a
+// scene of separated particles pays for the box test alone. Limits: one step per update (links
+// follow the surface each step); the reference density rho0 = 1 in the (2.14) term; a solid
+// particle must stay more than one spacing from a wall face (its links must end on the lattice).
 #pragma once
 
 #include <array>

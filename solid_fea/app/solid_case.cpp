@@ -59,7 +59,8 @@ void add_solid_sections(coupling::Schema& schema) {
       .choices(words<Study>())
       .help(
           "verification study against an analytic reference (uses the first type and "
-          "[solid.load]); capsule_shear, inflated_sphere, settling_sphere, sphere_stresslet and pair_passing are "
+          "[solid.load]); capsule_shear, inflated_sphere, settling_sphere, sphere_stresslet and "
+          "pair_passing are "
           "the paper's coupled checks (3.1-3.5)");
   s.reals("refine_l_fea")
       .def(std::vector<double>{})

@@ -25,7 +25,7 @@ enum class Study {
   InflatedSphere,
   SettlingSphere,
   SphereStresslet,  // coupled (coupled/verification.hpp)
-  PairPassing        // coupled: two particles passing in shear (paper 2.5's near contact)
+  PairPassing       // coupled: two particles passing in shear (paper 2.5's near contact)
 };
 
 /// The word of each value, in the order the schema lists them.

@@ -149,9 +149,9 @@ void check_pair(const Case& c) {
 /// the box's centre: the flow is symmetric under the half turn about the vorticity axis through the
 /// centre, so the two trajectories are too (c0 + c1 constant), and they pass without overlap (the
 /// near-contact model holds them apart). Reports the smallest gap between the undeformed shapes
-/// (centre distance less twice the equivalent radius), each particle's lateral (y) displacement from
-/// start to end, and symmetry_error, the largest |(c0 + c1)(t) - (c0 + c1)(0)| over the rows, over R.
-/// relative_error is symmetry_error (the reference is exact symmetry).
+/// (centre distance less twice the equivalent radius), each particle's lateral (y) displacement
+/// from start to end, and symmetry_error, the largest |(c0 + c1)(t) - (c0 + c1)(0)| over the rows,
+/// over R. relative_error is symmetry_error (the reference is exact symmetry).
 void evaluate_pair(const StudyInputs& in, json& m) {
   const auto& rows = in.diagnostics.rows();
   const double R = std::cbrt(3.0 * in.scene.bodies[0].volume0 / (4.0 * 3.141592653589793));

@@ -235,17 +235,17 @@ TEST(FluidExecutable, TranslatingMembraneCaseKeepsVolumeAndMass) {
 }
 
 // Paper 3.4 reduced for CI (the full case, R = 10, and its lattice-offset average are
-// scripts/validate-approach's; docs/validation/approach_table.md): cases/approaching_spheres.toml at
-// R = 5 (mesh_frequency 3, l_FEA 1.8) in a 50 x 36 x 36 box, closing at 0.004 each from gap 8 to
+// scripts/validate-approach's; docs/validation/approach_table.md): cases/approaching_spheres.toml
+// at R = 5 (mesh_frequency 3, l_FEA 1.8) in a 50 x 36 x 36 box, closing at 0.004 each from gap 8 to
 // 0.1. Where the lattice resolves the gap (gap >= 1 lattice unit, 0.2 R .. R) the total force is
 // within 5 % of the exact resistance plus C_wall (measured: 3.7 % at gap 1, under 2.7 % above;
 // bounce-back's resolution error at R = 5 is of that order, fluid_lbm/README.md); the near-contact
 // part is zero above a diagonal link (sqrt 2) and positive below one link, and it grows as the gap
 // closes; the mass bookkeeping (with what the links pump through the gap) holds to round-off.
-// Below one lattice unit the total is 25-39 % low at this resolution, and not even monotone: it dips
-// from gap 1 to 0.7 (the fluid's part falls as the last lattice node leaves the gap faster than the
-// model's part grows): reported, not bounded (the 5 % target for g_c < gap < R/2 is not
-// met, see the validation table).
+// Below one lattice unit the total is 25-39 % low at this resolution, and not even monotone: it
+// dips from gap 1 to 0.7 (the fluid's part falls as the last lattice node leaves the gap faster
+// than the model's part grows): reported, not bounded (the 5 % target for g_c < gap < R/2
+// is not met, see the validation table).
 TEST(FluidExecutable, ApproachingSpheresReduced) {
   const auto out = fresh_dir("approaching_spheres");
   std::string sets;

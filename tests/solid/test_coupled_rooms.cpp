@@ -200,9 +200,9 @@ TEST(Verification, CoupledStudiesAreTheFourPaperChecksAndThePair) {
     EXPECT_NE(s.evaluate, nullptr);
   }
   std::sort(ids.begin(), ids.end());
-  EXPECT_EQ(ids, (std::vector<Study>{Study::CapsuleShear, Study::InflatedSphere,
-                                     Study::SettlingSphere, Study::SphereStresslet,
-                                     Study::PairPassing}));
+  EXPECT_EQ(ids,
+            (std::vector<Study>{Study::CapsuleShear, Study::InflatedSphere, Study::SettlingSphere,
+                                Study::SphereStresslet, Study::PairPassing}));
 }
 
 namespace {
