@@ -146,8 +146,17 @@ void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& flu
   }
   ++steps_;
   const long next = step + long(std::lround(sys.dt()));
+  std::vector<double> at_t = evaluate(sys, step);
+  if (model_->summary().pairs == 0) {
+    // No two bodies (nor a body and a wall) within a link of each other: a link at t + 1 would
+    // need a gap to close from a link length to below it in one step, where the force of (2.16) is
+    // still zero (it vanishes at g = |c|). One plain step, no copy of the state.
+    sys.step(fluid);
+    forces_ = with(std::vector<NodalForces>(std::size_t(scene_.size())), at_t);
+    return;
+  }
   const ParticleSystem start = sys;
-  iteration_.start(evaluate(sys, step));
+  iteration_.start(at_t);
   long iterations = 0;
   std::vector<double> used;
   for (;;) {

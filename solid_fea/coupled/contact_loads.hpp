@@ -12,7 +12,7 @@
 //   contact.max_iterations (A_c = 6 pi mu R U of the smallest particle: the floor where the
 //   dashpot's force passes through zero as a pair turns from closing to opening).
 // Each iteration is one Newmark step of every particle: K' is factorised once per type, so it is a
-// re-solve. A step with no link at t nor at t + 1 costs the two pair searches only.
+// re-solve. A step with no pair within a link at t costs the pair search only (one plain step).
 // Velocity scale of A_c: contact.velocity_scale, else the shear rate times the largest particle
 // radius (paper: gamma-dot R in shear); a scene with neither is refused at validation.
 #pragma once

@@ -267,10 +267,18 @@ TEST(FluidExecutable, ApproachingSpheresReduced) {
     const double gap = row[0], contact = row[2], total = row[3], err = row[6];
     std::printf("gap %5.3f  fluid %.4f  near-contact %.4f  total %.4f  error %+.3f\n", gap,
                 row[1].get<double>(), contact, total, err);
-    if (gap >= 1.0) EXPECT_LT(std::abs(err), 0.05) << "gap " << gap;
-    if (gap >= 1.5) EXPECT_EQ(contact, 0.0) << "gap " << gap;
-    if (gap < 1.0) EXPECT_GT(contact, 0.0) << "gap " << gap;
-    if (last_contact >= 0.0 && gap < 1.0) EXPECT_LT(contact, last_contact) << "gap " << gap;
+    if (gap >= 1.0) {
+      EXPECT_LT(std::abs(err), 0.05) << "gap " << gap;
+    }
+    if (gap >= 1.5) {
+      EXPECT_EQ(contact, 0.0) << "gap " << gap;
+    }
+    if (gap < 1.0) {
+      EXPECT_GT(contact, 0.0) << "gap " << gap;
+    }
+    if (last_contact >= 0.0 && gap < 1.0) {
+      EXPECT_LT(contact, last_contact) << "gap " << gap;
+    }
     last_contact = contact;
     (void)total;
   }

@@ -164,7 +164,7 @@ Vec unit(Vec v) {
 
 // (2.16) term by term, by hand: the lubrication bracket, its cap below g_c, its zero at g = |c|,
 // the contact exponential below g_c with A_c = 6 pi mu R U, all repulsive when approaching and
-// along the link.
+// along the link; the friction factor (2.18) and the continuous contact law.
 TEST(NearContact, ForceLawTermByTerm) {
   ContactSettings s;
   s.enabled = true;
@@ -195,6 +195,23 @@ TEST(NearContact, ForceLawTermByTerm) {
   // Separating: lubrication resists (attractive), contact still repels.
   nc.link_force({1, 0, 0}, 0.3, Vec{-0.002, 0, 0}, lambda, R, n, &lub, &con);
   EXPECT_LT(lub, 0.0);
+  // (2.18) with mu_SF = 0.5, sliding along +y on a diagonal link (1, 1, 0): S_N = x, S_T = y, e =
+  // (x + y)/sqrt 2, phi = (1 + 0.5) / (1 + 1) = 0.75 of the contact force; mu_SF = 1 leaves it.
+  ContactSettings fr = s;
+  fr.friction = 0.5;
+  NearContact nf(fr, Box{}, kMu, U, {});
+  nf.link_force({1, 1, 0}, 0.1, Vec{0.002, 0.001, 0}, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(con, 0.75 * 6 * kPi * kMu * R * U * std::exp(0.1 / 0.2), 1e-15);
+  nc.link_force({1, 1, 0}, 0.1, Vec{0.002, 0.001, 0}, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(con, 6 * kPi * kMu * R * U * std::exp(0.1 / 0.2), 1e-15);
+  // contact.continuous: A_c (exp((g_c - g)/sigma_c) - 1), zero at g_c.
+  ContactSettings k = s;
+  k.continuous = true;
+  NearContact nk(k, Box{}, kMu, U, {});
+  nk.link_force({1, 0, 0}, 0.1, u, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(con, 6 * kPi * kMu * R * U * (std::exp(0.1 / 0.2) - 1), 1e-15);
+  nk.link_force({1, 0, 0}, 0.2 - 1e-12, u, lambda, R, n, &lub, &con);
+  EXPECT_NEAR(con, 0.0, 1e-10 * 6 * kPi * kMu * R * U);  // A_c (exp(1e-12 / sigma_c) - 1)
 }
 
 // The paper's lambda, mean |dT/ds| over the three neighbours, is 1/R on a sphere: on a level-4
