@@ -257,3 +257,16 @@ TEST(CoupledCase, ParticleLargerThanAPeriodicBoxIsRefused) {
       coupled_check_error(case_with("capsule_shear", "radius = 6.0", "radius = 17.0"));
   EXPECT_NE(e.find("solid.particle"), std::string::npos) << e;
 }
+
+TEST(CoupledCase, NearContactNeedsAVelocityScaleWithoutShear) {
+  // Guards: A_c = 6 pi mu R U needs U; a scene without moving walls has no gamma-dot R to take it
+  // from, so contact.velocity_scale = 0 is refused naming the key (the head-on case gives 0.002).
+  EXPECT_EQ(coupled_check_error(case_with("head_on_collision", "\nvelocity_scale = 0.002",
+                                          "\nvelocity_scale = 0.002")),
+            "");
+  const std::string e = coupled_check_error(
+      case_with("head_on_collision", "\nvelocity_scale = 0.002", "\nvelocity_scale = 0.0"));
+  EXPECT_NE(e.find("contact.velocity_scale"), std::string::npos) << e;
+  // With shear (the passing pair) the default 0 takes gamma-dot R.
+  EXPECT_EQ(coupled_check_error(case_with("pair_passing", "enabled = true", "enabled = true")), "");
+}
