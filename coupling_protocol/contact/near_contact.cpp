@@ -508,8 +508,8 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
   }
 }
 
-void NearContact::add_link(const std::vector<Surface>& bodies, ContactLink l, const Vec& u_ab,
-                           double lambda, double R, const Vec& n_a) {
+void NearContact::add_link(ContactLink l, const Vec& u_ab, double lambda, double R,
+                           const Vec& n_a) {
   l.force = link_force(l.c, l.gap, u_ab, lambda, R, n_a, &l.lubrication, &l.contact);
   ++summary_.links;
   if (l.contact != 0.0) ++summary_.contact_links;
@@ -518,7 +518,6 @@ void NearContact::add_link(const std::vector<Surface>& bodies, ContactLink l, co
     summary_.min_a = l.a;
     summary_.min_b = l.b;
   }
-  (void)bodies;
   links_.push_back(l);
 }
 
@@ -596,7 +595,7 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
       const double lambda = std::max(
           0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
           1.0 / (A.radius + B.radius));
-      add_link(bodies, l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
+      add_link(l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
                unit_normal(A, on_a.triangle, sa));
     }
   }
@@ -666,7 +665,7 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
       l.on_a = {h.triangle, h.xi, h.eta};
       const Vec u = velocity_at(S, l.on_a);
       const double lambda = std::max(0.5 * curvature(p, S, h.triangle), 0.5 / S.radius);
-      add_link(bodies, l, sub(u, W.velocity), lambda, S.radius, unit_normal(S, h.triangle, sign));
+      add_link(l, sub(u, W.velocity), lambda, S.radius, unit_normal(S, h.triangle, sign));
     }
   }
 }

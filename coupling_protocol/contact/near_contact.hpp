@@ -167,8 +167,7 @@ class NearContact {
   void find_pairs(const std::vector<Surface>& bodies, std::vector<Pair>& pairs) const;
   void link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step);
   void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step);
-  void add_link(const std::vector<Surface>& bodies, ContactLink l, const Vec& u_ab, double lambda,
-                double R, const Vec& n_a);
+  void add_link(ContactLink l, const Vec& u_ab, double lambda, double R, const Vec& n_a);
   double sign_of(const std::vector<Surface>& bodies, std::size_t p);
 
   ContactSettings settings_;

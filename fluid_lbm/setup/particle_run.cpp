@@ -58,6 +58,61 @@ TriangleMesh sphere_mesh(const ParticleSetup& p) {
   return m;
 }
 
+/// What analytic = "periodic_sphere_drag" reads from the run.
+struct DragInputs {
+  Vec force_mean, superficial_momentum, particle_velocity;
+  double fluid_mass = 0.0, radius = 0.0;
+  std::int64_t enclosed = 0;  ///< nodes inside the sphere
+};
+
+/// analytic = "periodic_sphere_drag": the drag factor of the array against K(phi).
+void report_periodic_drag(const FluidSetup& setup, const DragInputs& in, nlohmann::json& m) {
+  const Grid& g = setup.params.grid;
+  const double volume = double(g.interior_nodes());
+  // Along the body force: the momentum-exchange drag F_ME, the superficial velocity relative to
+  // the sphere U = (P - M U_p) / V, and the drag factor of the pressure-driven array,
+  // K = F_ME V_cell / (V_fluid 6 pi mu a U) with mu = rho0 nu (analytic/sphere_drag.hpp says why
+  // V_cell / V_fluid), against K(phi) at the nominal (mesh) radius.
+  const Vec& gf = setup.params.body_force;
+  const double gn = std::sqrt(gf[0] * gf[0] + gf[1] * gf[1] + gf[2] * gf[2]);
+  const Vec e{gf[0] / gn, gf[1] / gn, gf[2] / gn};
+  const Vec& up = in.particle_velocity;
+  double F = 0.0, Urel = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    F += in.force_mean[a] * e[a];
+    Urel += (in.superficial_momentum[a] - in.fluid_mass / volume * up[a]) * e[a];
+  }
+  const double a = in.radius, nu = setup.nu();
+  const double phi = analytic::sphere_fraction(a, g.nx, g.ny, g.nz);
+  const double fluid_volume = double(g.interior_nodes() - in.enclosed);
+  const double K = analytic::periodic_drag_factor(F, fluid_volume, volume, nu, a, Urel);
+  const double Kref = analytic::periodic_array_k(phi);
+  const double F_balance = gn * fluid_volume;
+  const double drag_pressure_driven = F * volume / fluid_volume;
+  const double ah = analytic::hydrodynamic_radius(K, a, g.nx, g.ny, g.nz);
+  m["analytic"] = "periodic_sphere_drag";
+  m["solid_fraction"] = phi;
+  m["solid_fraction_lattice"] = 1.0 - fluid_volume / volume;
+  m["reference"] = Kref;
+  m["reference_meaning"] =
+      "K(solid_fraction) of the simple cubic array: Zick & Homsy (1982) Table 2, Sangani & "
+      "Acrivos (1982) series up to phi = 0.125 (analytic/sphere_drag.hpp), nominal radius; "
+      "relative_error = |drag_factor - reference| / reference";
+  m["drag_factor"] = K;
+  m["drag_factor_definition"] =
+      "K = F / (6 pi mu a U): F = G V_cell, the sphere's force when a mean pressure gradient G "
+      "(= the body force per unit fluid volume) drives the array, measured as "
+      "drag_momentum_exchange x V_cell / V_fluid; U the superficial velocity; a the mesh radius";
+  m["relative_error"] = std::abs(K - Kref) / Kref;
+  m["drag_momentum_exchange"] = F;
+  m["drag_pressure_driven"] = drag_pressure_driven;
+  m["drag_force_balance"] = F_balance;
+  m["force_balance_error"] = std::abs(F - F_balance) / F_balance;
+  m["superficial_velocity"] = Urel;
+  m["hydrodynamic_radius"] = ah;
+  m["hydrodynamic_radius_minus_mesh_radius"] = ah - a;
+}
+
 }  // namespace
 
 coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
@@ -277,51 +332,11 @@ coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
       "node "
       "per unit volume)";
 
-  if (status == "ok" && setup.analytic == "periodic_sphere_drag") {
-    // Along the body force: the momentum-exchange drag F_ME, the superficial velocity relative to
-    // the sphere U = (P - M U_p) / V, and the drag factor of the pressure-driven array,
-    // K = F_ME V_cell / (V_fluid 6 pi mu a U) with mu = rho0 nu (analytic/sphere_drag.hpp says why
-    // V_cell / V_fluid), against K(phi) at the nominal (mesh) radius.
-    const Vec& gf = setup.params.body_force;
-    const double gn = std::sqrt(gf[0] * gf[0] + gf[1] * gf[1] + gf[2] * gf[2]);
-    const Vec e{gf[0] / gn, gf[1] / gn, gf[2] / gn};
-    const Vec& up = moving[0].velocity();
-    double F = 0.0, Urel = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      F += fmean[0][a] * e[a];
-      Urel += (U[a] - fluid_mass / volume * up[a]) * e[a];
-    }
-    const double a = parts[0].radius, nu = setup.nu();
-    const double phi = analytic::sphere_fraction(a, g.nx, g.ny, g.nz);
-    const double fluid_volume =
-        double(g.interior_nodes() - std::int64_t(boundary.enclosed(0).size()));
-    const double K = analytic::periodic_drag_factor(F, fluid_volume, volume, nu, a, Urel);
-    const double Kref = analytic::periodic_array_k(phi);
-    const double F_balance = gn * fluid_volume;
-    const double drag_pressure_driven = F * volume / fluid_volume;
-    const double ah = analytic::hydrodynamic_radius(K, a, g.nx, g.ny, g.nz);
-    m["analytic"] = "periodic_sphere_drag";
-    m["solid_fraction"] = phi;
-    m["solid_fraction_lattice"] = 1.0 - fluid_volume / volume;
-    m["reference"] = Kref;
-    m["reference_meaning"] =
-        "K(solid_fraction) of the simple cubic array: Zick & Homsy (1982) Table 2, Sangani & "
-        "Acrivos (1982) series up to phi = 0.125 (analytic/sphere_drag.hpp), nominal radius; "
-        "relative_error = |drag_factor - reference| / reference";
-    m["drag_factor"] = K;
-    m["drag_factor_definition"] =
-        "K = F / (6 pi mu a U): F = G V_cell, the sphere's force when a mean pressure gradient G "
-        "(= the body force per unit fluid volume) drives the array, measured as "
-        "drag_momentum_exchange x V_cell / V_fluid; U the superficial velocity; a the mesh radius";
-    m["relative_error"] = std::abs(K - Kref) / Kref;
-    m["drag_momentum_exchange"] = F;
-    m["drag_pressure_driven"] = drag_pressure_driven;
-    m["drag_force_balance"] = F_balance;
-    m["force_balance_error"] = std::abs(F - F_balance) / F_balance;
-    m["superficial_velocity"] = Urel;
-    m["hydrodynamic_radius"] = ah;
-    m["hydrodynamic_radius_minus_mesh_radius"] = ah - a;
-  }
+  if (status == "ok" && setup.analytic == "periodic_sphere_drag")
+    report_periodic_drag(setup,
+                         {fmean[0], U, moving[0].velocity(), fluid_mass, parts[0].radius,
+                          std::int64_t(boundary.enclosed(0).size())},
+                         m);
   if (status == "ok" && setup.analytic == "membrane_pressure") {
     // A fixed membrane holding a denser interior at rest: the outward force is Delta p x area.
     const double dp = (parts[0].interior_density - 1.0) * d3q19::cs2;

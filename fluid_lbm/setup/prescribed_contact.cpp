@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "coupling_protocol/units/lattice_units.hpp"
+#include "fluid_lbm/coupled/contact_guard.hpp"
 
 namespace lbfea::fluid {
 namespace {
@@ -23,12 +24,6 @@ std::vector<std::span<const std::int32_t>> topologies(const std::vector<Prescrib
   return t;
 }
 
-coupling::protocol::Region region_of(const FluidParams& f) {
-  return coupling::protocol::Region::whole(
-      {f.grid.nx, f.grid.ny, f.grid.nz},
-      {f.faces.periodic(0), f.faces.periodic(1), f.faces.periodic(2)});
-}
-
 /// Wall velocities per face (2 axis + side): the moving walls' prescribed velocity.
 std::array<coupling::contact::Vec, 6> wall_velocities(const FluidParams& f) {
   std::array<coupling::contact::Vec, 6> v{};
@@ -44,7 +39,7 @@ PrescribedContact::PrescribedContact(const coupling::Case& c, const FluidParams&
                                      const std::vector<PrescribedParticle>& moving)
     : moving_(moving),
       model_(coupling::contact::read_contact(c),
-             coupling::contact::Box::from_region(region_of(fluid), wall_velocities(fluid)),
+             coupling::contact::Box::from_region(whole_box(fluid), wall_velocities(fluid)),
              coupling::units::dynamic_viscosity(fluid.tau), largest_speed(moving),
              topologies(moving_)),
       force_(moving.size(), {0.0, 0.0, 0.0}) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace lbfea::solid {
 
@@ -154,7 +155,7 @@ void check_pair(const Case& c) {
 /// over R. relative_error is symmetry_error (the reference is exact symmetry).
 void evaluate_pair(const StudyInputs& in, json& m) {
   const auto& rows = in.diagnostics.rows();
-  const double R = std::cbrt(3.0 * in.scene.bodies[0].volume0 / (4.0 * 3.141592653589793));
+  const double R = std::cbrt(3.0 * in.scene.bodies[0].volume0 / (4.0 * std::numbers::pi));
   Vec3 start0 = Vec3::Zero(), start1 = Vec3::Zero(), end0 = Vec3::Zero(), end1 = Vec3::Zero();
   double gap = 1e300, asym = 0.0;
   bool first = true;
