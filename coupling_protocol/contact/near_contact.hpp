@@ -41,8 +41,8 @@
 // the steps with links end at contact.max_iterations, their force within 2.4 A_c of consistent, the
 // trajectories unchanged (lateral shift 1.3835 against 1.3831 at a 1000 times looser tolerance);
 // with contact.continuous = true every step converges, in 5.3 re-solves on average (max 11), and
-// the spheres come closer (smallest gap 0.017 R instead of 0.051 R): the law is the paper's by
-// default and the continuous one is there for stability experiments.
+// the spheres come closer (smallest gap 0.017 instead of 0.051 lattice units, R = 5): the law is
+// the paper's by default and the continuous one is there for stability experiments.
 #pragma once
 
 #include <array>
