@@ -20,5 +20,8 @@ add_executable(bench-contact-bin bench/bench_contact.cpp)
 target_link_libraries(bench-contact-bin PRIVATE lbfea::fluid nlohmann_json::nlohmann_json)
 
 # The enclosure test's fill rule relies on edge functions being exactly antisymmetric and exactly
-# zero at a triangle's vertices: no fused multiply-add contraction there.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/link/link_finder.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# zero at a triangle's vertices: no fused multiply-add contraction there. The link tracker must give
+# the link finder's crossings bit for bit (both evaluate link/detail/crossing.hpp): compiled alike.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/link/link_finder.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/link/link_tracker.cpp
+                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

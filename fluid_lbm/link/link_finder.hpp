@@ -71,4 +71,8 @@ std::vector<LinkCut> find_cut_links(const LatticeExtent& lattice, const SurfaceV
 std::int64_t mark_enclosed(const LatticeExtent& lattice, const SurfaceView& surface,
                            std::vector<std::uint8_t>& flags, std::uint8_t value);
 
+/// The lattice nodes strictly enclosed by the closed surface (the ones mark_enclosed marks),
+/// sorted, each once. Needs no flag array, so surfaces can be treated in parallel.
+std::vector<std::int64_t> enclosed_nodes(const LatticeExtent& lattice, const SurfaceView& surface);
+
 }  // namespace lbfea::fluid

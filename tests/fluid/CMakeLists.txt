@@ -1,6 +1,6 @@
 # Tests of lbfea::fluid and bin/lbfea-fluid.
 lbfea_add_test(fluid_unit_tests
-  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp test_particle.cpp
+  SOURCES test_lattice.cpp test_collision.cpp test_solver.cpp test_case.cpp test_link.cpp test_link_tracker.cpp test_particle.cpp
     test_sphere_drag.cpp
   LIBS lbfea::fluid LABELS unit TIMEOUT 120)
 # The near-contact model of paper 2.5 on ideal shapes (geometry and force law, no fluid).
