@@ -14,15 +14,15 @@ std::vector<LinkCut> find_cut_links(const LatticeExtent& L, const SurfaceView& s
   std::vector<LinkCut> cuts;
   const std::int64_t triangles = static_cast<std::int64_t>(s.triangle_count());
   for (std::int64_t t = 0; t < triangles; ++t) {
-    const V3 a = vertex(s, s.triangles[3 * t]), b = vertex(s, s.triangles[3 * t + 1]),
-             c = vertex(s, s.triangles[3 * t + 2]);
+    const FamilyTest::Triangle tri(vertex(s, s.triangles[3 * t]), vertex(s, s.triangles[3 * t + 1]),
+                                   vertex(s, s.triangles[3 * t + 2]));
     for (int i = 1; i <= d3q19::kPairs; ++i) {
       // One lattice-line family (e_i and its opposite) at a time: a crossing at p + t e_i,
       // t in [0, 1], is the link from p along e_i (q = t, if t > 0) and the link from p + e_i back
       // along -e_i (q = 1 - t, if t < 1), so the two links of a cut lattice link are decided by one
       // test and always come as a pair. The Moller-Trumbore quantities do not depend on p; p runs
       // over the starts whose segment can reach the triangle's box and plane.
-      const FamilyTest f(a, b, c, i, side);
+      const FamilyTest f(tri, i, side);
       if (f.parallel) continue;
       const int o = d3q19::opposite(i);
       for (int z = f.lo[2]; z <= f.hi[2]; ++z) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "fluid_lbm/lattice/d3q19.hpp"
@@ -99,20 +100,13 @@ double segment_triangle2(V3 p, V3 q, V3 a, V3 b, V3 c) {
   return d;
 }
 
-std::int64_t neighbour_of(const LatticeExtent& L, std::int64_t node, int i) {
-  int x = int(node % L.nx), y = int((node / L.nx) % L.ny),
-      z = int(node / (std::int64_t(L.nx) * L.ny));
-  std::int64_t from, to;
-  return link_ends(L, x, y, z, i, from, to) ? to : -1;
-}
-
 bool same_lattice(const LatticeExtent& a, const LatticeExtent& b) {
   return a.nx == b.nx && a.ny == b.ny && a.nz == b.nz && a.periodic == b.periodic;
 }
 
 }  // namespace
 
-LinkTracker::LinkTracker(double skin) : skin_(skin) {
+LinkTracker::LinkTracker(double skin, bool adaptive) : skin_(skin), adaptive_(adaptive) {
   if (!(skin > 1e-3 && skin < 1.0))
     throw std::invalid_argument("link tracker: skin must lie in (0.001, 1) lattice spacings");
 }
@@ -133,6 +127,12 @@ bool LinkTracker::still_valid(const LatticeExtent& L, const SurfaceView& s) cons
 }
 
 void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
+  // The surface moved a skin in steps_ steps: size the next skin for kStepsPerList steps (only when
+  // the same surface moved on; a new lattice or mesh keeps the skin).
+  if (adaptive_ && rebuilds_ > 0 && steps_ > 0 && same_lattice(L, lattice_) &&
+      s.xyz.size() == reference_.size())
+    skin_ = std::clamp(skin_ * double(kStepsPerList) / double(steps_), kMinSkin, kMaxSkin);
+  steps_ = 0;
   ++rebuilds_;
   lattice_ = L;
   reference_.assign(s.xyz.begin(), s.xyz.end());
@@ -140,9 +140,9 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
   groups_.clear();
   cand_.clear();
   struct Raw {
-    std::int64_t node;
-    std::int32_t dir, triangle;
-    std::uint32_t slot_of;  ///< 2 * candidate + (reverse ? 1 : 0)
+    std::int64_t key;  ///< node * 32 + dir
+    std::int64_t far;
+    std::uint32_t of;  ///< 2 * candidate + (reverse ? 1 : 0)
   };
   std::vector<Raw> raw;
   const double reach2 = (skin_ + 1e-9) * (skin_ + 1e-9);
@@ -154,11 +154,34 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
                           std::min({a.z, b.z, c.z}) - skin_};
     const double mx[3] = {std::max({a.x, b.x, c.x}) + skin_, std::max({a.y, b.y, c.y}) + skin_,
                           std::max({a.z, b.z, c.z}) + skin_};
-    const V3 nrm = cross(sub(b, a), sub(c, a));
-    const double pad = skin_ * std::sqrt(norm2(nrm)) +
-                       1e-9 * (std::abs(nrm.x) + std::abs(nrm.y) + std::abs(nrm.z)) + 1e-12;
+    const V3 e1 = sub(b, a), e2 = sub(c, a), nrm = cross(e1, e2);
+    const double area2 = std::sqrt(norm2(nrm));  // twice the area
+    const double pad =
+        skin_ * area2 + 1e-9 * (std::abs(nrm.x) + std::abs(nrm.y) + std::abs(nrm.z)) + 1e-12;
+    // Heights onto the edges opposite b, c and a: a point within R of the triangle in its plane
+    // has barycentrics u >= -R / h_b, v >= -R / h_c, 1 - u - v >= -R / h_a.
+    const double h_b = area2 / std::sqrt(norm2(e2)), h_c = area2 / std::sqrt(norm2(e1)),
+                 h_a = area2 / std::sqrt(norm2(sub(c, b)));
+    const bool degenerate = !(area2 > 1e-12);
+    const double inv_nx = std::abs(nrm.x) > 1e-12 ? 1.0 / nrm.x : 0.0;
     for (int i = 1; i <= d3q19::kPairs; ++i) {
       const V3 dir{double(d3q19::c[i][0]), double(d3q19::c[i][1]), double(d3q19::c[i][2])};
+      // A cheap necessary condition first, from where the segment's line meets the plane (u, v
+      // barycentric, at q along e_i): a point of the segment within the skin of the triangle is
+      // within skin / |e_i . n| of that point along the line (|t - q| <= tau) and, projected on the
+      // plane, within skin + tau |e_i in-plane| of the triangle. Grazing families (|e_i . n| small)
+      // and degenerate triangles skip it; the exact distance decides all.
+      const V3 pv = cross(dir, e2);
+      const double det = dot(e1, pv);
+      const double en = degenerate ? 0.0 : std::abs(det) / area2;
+      const bool prefilter = en > 0.1;
+      const double tau = prefilter ? skin_ / en : 0.0;
+      const double reach_in_plane =
+          skin_ + tau * std::sqrt(std::max(0.0, norm2(dir) - en * en)) + 1e-9;
+      const double u_min = prefilter ? -reach_in_plane / h_b : 0.0,
+                   v_min = prefilter ? -reach_in_plane / h_c : 0.0,
+                   w_min = prefilter ? -reach_in_plane / h_a : 0.0;
+      const double inv = prefilter ? 1.0 / det : 0.0;
       int lo[3], hi[3];
       for (int d = 0; d < 3; ++d) {
         const int e = d3q19::c[i][d];
@@ -174,97 +197,101 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
           int x0 = lo[0], x1 = hi[0];
           if (std::abs(nrm.x) > 1e-12) {
             const double k = nrm.y * (y - a.y) + nrm.z * (z - a.z) - nrm.x * a.x;
-            double xa = (s_lo - k) / nrm.x, xb = (s_hi - k) / nrm.x;
+            double xa = (s_lo - k) * inv_nx, xb = (s_hi - k) * inv_nx;
             if (xa > xb) std::swap(xa, xb);
             x0 = std::max(x0, static_cast<int>(std::ceil(xa)));
             x1 = std::min(x1, static_cast<int>(std::floor(xb)));
           }
           for (int x = x0; x <= x1; ++x) {
+            const V3 p{double(x), double(y), double(z)};
+            if (prefilter) {
+              const V3 tv = sub(p, a), qv = cross(tv, e1);
+              const double u = dot(tv, pv) * inv, v = dot(dir, qv) * inv, q = dot(e2, qv) * inv;
+              if (q < -tau - 1e-9 || q > 1.0 + tau + 1e-9 || u < u_min || v < v_min ||
+                  1.0 - u - v < w_min)
+                continue;
+            }
+            if (segment_triangle2(p, axpy(p, 1.0, dir), a, b, c) > reach2) continue;
             std::int64_t from, to;
             if (!link_ends(L, x, y, z, i, from, to)) continue;
-            const V3 p{double(x), double(y), double(z)};
-            if (segment_triangle2(p, axpy(p, 1.0, dir), a, b, c) > reach2) continue;
             const std::uint32_t k = std::uint32_t(cand_.size());
             cand_.push_back({x, y, z, -1, -1});
-            raw.push_back({from, i, std::int32_t(t), 2 * k});
-            raw.push_back({to, d3q19::opposite(i), std::int32_t(t), 2 * k + 1});
+            raw.push_back({from * 32 + i, to, 2 * k});
+            raw.push_back({to * 32 + d3q19::opposite(i), from, 2 * k + 1});
           }
         }
       if (cand_.size() > begin)
         groups_.push_back({std::int32_t(t), i, begin, std::uint32_t(cand_.size())});
     }
   }
-  std::sort(raw.begin(), raw.end(), [](const Raw& l, const Raw& r) {
-    if (l.node != r.node) return l.node < r.node;
-    if (l.dir != r.dir) return l.dir < r.dir;
-    if (l.triangle != r.triangle) return l.triangle < r.triangle;
-    return l.slot_of < r.slot_of;
-  });
-  slots_.resize(raw.size());
-  std::vector<std::int64_t> run_key;  // node * 32 + dir per run, increasing
-  for (std::size_t k = 0; k < raw.size(); ++k) {
-    const std::int64_t key = raw[k].node * 32 + raw[k].dir;
-    if (run_key.empty() || run_key.back() != key) run_key.push_back(key);
-    slots_[k] = {raw[k].node, raw[k].dir, raw[k].triangle, std::int32_t(run_key.size() - 1)};
-    Candidate& c = cand_[raw[k].slot_of / 2];
-    (raw[k].slot_of % 2 == 0 ? c.forward_slot : c.reverse_slot) = std::int32_t(k);
+  std::sort(raw.begin(), raw.end(), [](const Raw& l, const Raw& r) { return l.key < r.key; });
+  links_.clear();
+  std::int64_t last = -1;
+  for (const Raw& r : raw) {
+    if (r.key != last) links_.push_back({r.key / 32, r.far, std::int32_t(r.key % 32), -1});
+    last = r.key;
+    Candidate& c = cand_[r.of / 2];
+    (r.of % 2 == 0 ? c.forward : c.reverse) = std::int32_t(links_.size() - 1);
   }
-  run_reverse_.assign(run_key.size(), -1);
-  for (std::size_t r = 0; r < run_key.size(); ++r) {
-    const std::int64_t node = run_key[r] / 32;
-    const int dir = int(run_key[r] % 32);
-    const std::int64_t far = neighbour_of(L, node, dir);
-    if (far < 0) continue;
-    const std::int64_t want = far * 32 + d3q19::opposite(dir);
-    const auto it = std::lower_bound(run_key.begin(), run_key.end(), want);
-    if (it != run_key.end() && *it == want) run_reverse_[r] = std::int32_t(it - run_key.begin());
+  // A candidate's two links are each other's reverse.
+  for (const Candidate& c : cand_) {
+    links_[std::size_t(c.forward)].reverse = c.reverse;
+    links_[std::size_t(c.reverse)].reverse = c.forward;
   }
-  hits_.assign(slots_.size(), Hit{-1.0, 0.0, 0.0});
-  run_out_.assign(run_key.size(), -1);
+  best_.resize(links_.size());
+  out_index_.resize(links_.size());
 }
 
 const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const SurfaceView& s,
                                               LinkSide side) {
   if (!still_valid(L, s)) rebuild(L, s);
-  // Every candidate writes both its slots, so no slot keeps an old crossing.
+  ++steps_;
+  for (Best& b : best_) b.q = 2.0;
+  // Keeps the nearest crossing, and on a tie the lowest triangle, as find_cut_links's sort.
+  const auto keep = [](Best& b, double q, double b1, double b2, std::int32_t triangle) {
+    if (q < b.q || (q == b.q && triangle < b.triangle)) b = {q, b1, b2, triangle};
+  };
+  // Groups come in the order of the links they write; what the families of one triangle share is
+  // computed once when the triangle's groups are consecutive.
+  std::int32_t current = -1;
+  FamilyTest::Triangle tri({0, 0, 0}, {0, 0, 0}, {0, 0, 0});
   for (const Group& g : groups_) {
-    const std::int32_t* tri = &s.triangles[3 * std::size_t(g.triangle)];
-    const FamilyTest f(vertex(s, tri[0]), vertex(s, tri[1]), vertex(s, tri[2]), g.family, side);
+    if (g.triangle != current) {
+      const std::int32_t* t = &s.triangles[3 * std::size_t(g.triangle)];
+      tri = FamilyTest::Triangle(vertex(s, t[0]), vertex(s, t[1]), vertex(s, t[2]));
+      current = g.triangle;
+    }
+    const FamilyTest f(tri, g.family, side);
+    if (f.parallel) continue;
     for (std::uint32_t k = g.begin; k < g.end; ++k) {
       const Candidate& c = cand_[k];
-      Hit& fw = hits_[std::size_t(c.forward_slot)];
-      Hit& rv = hits_[std::size_t(c.reverse_slot)];
-      fw.q = rv.q = -1.0;
-      if (f.parallel || !f.visits(c.x, c.y, c.z)) continue;
       double q, b1, b2;
       bool forward, reverse;
-      if (!f.cross_at(c.x, c.y, c.z, q, b1, b2, forward, reverse)) continue;
-      if (forward) fw = {q, b1, b2};
-      if (reverse) rv = {1.0 - q, b1, b2};
+      // The crossing test first (most candidates fail it), then the search's pruning.
+      if (!f.cross_at(c.x, c.y, c.z, q, b1, b2, forward, reverse) || !f.visits(c.x, c.y, c.z))
+        continue;
+      if (forward) keep(best_[std::size_t(c.forward)], q, b1, b2, g.triangle);
+      if (reverse) keep(best_[std::size_t(c.reverse)], 1.0 - q, b1, b2, g.triangle);
     }
   }
-  // Per (node, direction) the nearest crossing; on a tie the lowest triangle (slots are sorted by
-  // triangle within a run), as find_cut_links.
   out_.clear();
-  out_run_.clear();
-  for (std::size_t k = 0; k < slots_.size();) {
-    const std::int32_t run = slots_[k].run;
-    std::size_t best = slots_.size();
-    for (; k < slots_.size() && slots_[k].run == run; ++k)
-      if (hits_[k].q >= 0.0 && (best == slots_.size() || hits_[k].q < hits_[best].q)) best = k;
-    if (best == slots_.size()) {
-      run_out_[std::size_t(run)] = -1;
+  out_link_.clear();
+  for (std::size_t k = 0; k < links_.size(); ++k) {
+    const Best& b = best_[k];
+    if (b.q > 1.0) {
+      out_index_[k] = -1;
       continue;
     }
-    run_out_[std::size_t(run)] = std::int32_t(out_.size());
-    const Slot& sl = slots_[best];
-    out_.push_back({sl.node, sl.dir, sl.triangle, hits_[best].q, hits_[best].b1, hits_[best].b2});
-    out_run_.push_back(run);
+    out_index_[k] = std::int32_t(out_.size());
+    out_.push_back({links_[k].node, links_[k].dir, b.triangle, b.q, b.b1, b.b2});
+    out_link_.push_back(std::int32_t(k));
   }
   reverse_.resize(out_.size());
+  far_.resize(out_.size());
   for (std::size_t k = 0; k < out_.size(); ++k) {
-    const std::int32_t rr = run_reverse_[std::size_t(out_run_[k])];
-    reverse_[k] = rr < 0 ? -1 : run_out_[std::size_t(rr)];
+    const Link& l = links_[std::size_t(out_link_[k])];
+    reverse_[k] = out_index_[std::size_t(l.reverse)];
+    far_[k] = l.far;
   }
   return out_;
 }

@@ -9,13 +9,14 @@
 // moved less than `delta`, so a segment outside the list is still more than zero away from the
 // triangle: it cannot cross it. Each step then tests only the listed pairs, with the same
 // Moller-Trumbore arithmetic and the same pruning as find_cut_links (link/detail/crossing.hpp), and
-// picks the nearest crossing of each link from a slot table kept sorted by (node, direction), so
-// the answer is find_cut_links's, bit for bit, with no search and no sort. A node that moved
-// `delta` rebuilds the list from the current surface (a search with the skin: a little dearer than
-// find_cut_links), as does a change of triangles or lattice.
+// keeps the nearest crossing of each link (ties: the lowest triangle) in a table sorted by (node,
+// direction), so the answer is find_cut_links's, bit for bit, with no search and no sort. A node
+// that moved `delta` rebuilds the list from the current surface (a search with the skin: a little
+// dearer than find_cut_links), as does a change of triangles or lattice.
 //
-// Cost per step: one test per listed pair (about 1.5 to 2 per link at delta = 0.15 and l_FEA = 2)
-// and one pass over the slots; rebuilds every delta / (surface speed) steps.
+// Cost per step: one test per listed pair (about 0.9 per link at delta = 0.05 and 2 at 0.15, on a
+// sphere meshed like l_FEA = 2) and two passes over the link table; a rebuild (some 15 steps'
+// worth) every delta / (surface speed) steps, which the adaptive skin keeps near kStepsPerList.
 #pragma once
 
 #include <cstdint>
@@ -27,7 +28,14 @@ namespace lbfea::fluid {
 
 class LinkTracker {
  public:
-  explicit LinkTracker(double skin = 0.15);
+  /// `skin`: the first list's skin (lattice spacings). Adaptive: each rebuild sets the skin so that
+  /// the list would last about kStepsPerList steps at the speed the surface moved since the last
+  /// one (within [kMinSkin, kMaxSkin]): a slow surface gets a thin skin (fewer candidates per
+  /// step), a fast one a thick skin (fewer rebuilds).
+  explicit LinkTracker(double skin = 0.05, bool adaptive = true);
+
+  static constexpr double kMinSkin = 0.02, kMaxSkin = 0.3;
+  static constexpr int kStepsPerList = 25;
 
   /// The links find_cut_links(lattice, surface, side) returns, bit for bit (sorted by (node, dir),
   /// each once, its nearest crossing). The surface keeps its triangles between calls (a change
@@ -37,6 +45,8 @@ class LinkTracker {
   /// For each link of the last find(): the index (in that result) of the reverse link, the link
   /// from its far node back along the opposite direction; -1 when that one is not cut.
   const std::vector<std::int32_t>& reverse() const { return reverse_; }
+  /// For each link of the last find(): its far node (wrapped), -1 beyond a bounded face.
+  const std::vector<std::int64_t>& far() const { return far_; }
 
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t candidates() const { return cand_.size(); }
@@ -52,37 +62,39 @@ class LinkTracker {
     std::int32_t family;
     std::uint32_t begin, end;
   };
-  /// A lattice segment [p, p + e_family] near the group's triangle; the slots its forward and
-  /// reverse links write to.
+  /// A lattice segment [p, p + e_family] near the group's triangle, and the links (indices in
+  /// links_) its forward and reverse crossings would be.
   struct Candidate {
     std::int32_t x, y, z;
-    std::int32_t forward_slot, reverse_slot;
+    std::int32_t forward, reverse;
   };
-  /// A (node, direction, triangle) a candidate may report, sorted by (node, direction, triangle);
-  /// `run` numbers the distinct (node, direction).
-  struct Slot {
-    std::int64_t node;
-    std::int32_t dir;
+  /// A (node, direction) some candidate may cut, sorted by (node, direction); its reverse link
+  /// (the other end of the same segment) and far node.
+  struct Link {
+    std::int64_t node, far;
+    std::int32_t dir, reverse;
+  };
+  /// This step's nearest crossing of a link (q > 1: none).
+  struct Best {
+    double q, b1, b2;
     std::int32_t triangle;
-    std::int32_t run;
-  };
-  struct Hit {
-    double q, b1, b2;  ///< q < 0: no crossing this step
   };
 
   double skin_;
+  bool adaptive_;
   std::int64_t rebuilds_ = 0;
+  std::int64_t steps_ = 0;  ///< find() calls since the last rebuild
   LatticeExtent lattice_{};
   std::vector<double> reference_;  ///< node coordinates the list was built from
   std::vector<std::int32_t> triangles_;
   std::vector<Group> groups_;
   std::vector<Candidate> cand_;
-  std::vector<Slot> slots_;
-  std::vector<std::int32_t> run_reverse_;  ///< per run: the run of its reverse link, or -1
-  std::vector<Hit> hits_;
-  std::vector<std::int32_t> run_out_;  ///< per run: its index in out_ this step, or -1
+  std::vector<Link> links_;
+  std::vector<Best> best_;
+  std::vector<std::int32_t> out_index_;  ///< per link: its index in out_ this step, or -1
   std::vector<LinkCut> out_;
-  std::vector<std::int32_t> out_run_, reverse_;
+  std::vector<std::int32_t> out_link_, reverse_;
+  std::vector<std::int64_t> far_;
 };
 
 }  // namespace lbfea::fluid

@@ -41,6 +41,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -48,6 +49,7 @@
 #include "coupling_protocol/interface/spreading.hpp"
 #include "coupling_protocol/wire/messages.hpp"
 #include "fluid_lbm/link/link_finder.hpp"
+#include "fluid_lbm/link/link_tracker.hpp"
 #include "fluid_lbm/solver/fluid_solver.hpp"
 
 namespace lbfea::fluid {
@@ -87,6 +89,7 @@ struct BoundaryUpdate {
   std::int64_t grazing = 0;  ///< membranes: lattice links crossing twice, both ends given one u_b
   double mass_added = 0.0, mass_removed = 0.0;
   std::int64_t shared = 0;  ///< near contact: links two surfaces cut, given to the nearer crossing
+  std::int64_t searches = 0;  ///< surfaces whose link list was rebuilt (LinkTracker) this update
 };
 
 /// How link forces are spread to the surface nodes (section 2.4): the protocol's, so the fluid and
@@ -158,40 +161,55 @@ class ParticleBoundary {
   void restore(const coupling::checkpoint::Saved& in);
 
  private:
+  /// Per particle: what the next update starts from, and this update's links.
   struct State {
     std::vector<std::int64_t> inside;  ///< sorted
-    std::size_t begin = 0, end = 0;    ///< range in cuts_ / the solver's links
+    LinkTracker tracker;               ///< the surface's cut links, step after step
+    std::vector<double> shifted;       ///< the surface in the link finder's frame (node at i)
+    std::vector<LinkCut> cuts;         ///< sorted by (node, dir)
+    std::vector<std::array<double, 3>> points;  ///< crossing point of each link (solver frame)
+    std::vector<MovingLink> links;
+    std::size_t offset = 0;  ///< first link's index in the solver's list (link_momentum)
+    // This update's work (kept to reuse the storage).
+    std::vector<std::int64_t> enclosed, added, gone;
+    BoundaryUpdate u;
   };
-  std::vector<std::int64_t> enclosed_nodes(const SurfaceView& s);
+  /// Finds, filters and installs particle p's links (section 2.3 rules below); thread-safe for
+  /// distinct p once the masks are current.
+  void find_links(std::size_t p, const SurfaceState& s);
+  /// Solid particles: a fluid node next to an enclosed node whose link the cast missed.
+  void add_unmatched_links(std::size_t p, const SurfaceState& s, const std::vector<LinkCut>& found);
   /// Pairs of particles whose bounding boxes, grown by a link length, touch (periodic images too).
   std::vector<std::pair<std::size_t, std::size_t>> close_pairs(
       const std::vector<SurfaceState>& surfaces) const;
   /// NumericalInstability "particle overlap" when p's and q's enclosed nodes intersect.
   void refuse_shared_nodes(std::size_t p, std::size_t q, const std::vector<std::int64_t>& a,
                            const std::vector<std::int64_t>& b, long step) const;
-  /// NumericalInstability "particles too close" when p and q cut the same (node, direction), or
-  /// cut opposite links of one fluid node closer than a lattice spacing apart (the link-wise gap
-  /// (q_p + q_q) |c_i| of paper 2.5).
-  void refuse_close_links(std::size_t p, std::size_t q, long step) const;
-  /// With close surfaces allowed: a (node, direction) two surfaces cut goes to the crossing nearer
-  /// the node; the other is dropped. Returns how many were dropped.
-  std::int64_t drop_shared_links(const std::vector<std::pair<std::size_t, std::size_t>>& close);
+  /// Links of different particles that meet at one node: a (node, direction) two surfaces cut goes
+  /// to the crossing nearer the node with close surfaces allowed, and stops the run otherwise
+  /// ("particles too close", as do opposite links of one fluid node whose link-wise gap
+  /// (q_p + q_q) |c_i| of paper 2.5 is below a lattice spacing). Returns the links dropped.
+  std::int64_t settle_close_links(const std::vector<std::pair<std::size_t, std::size_t>>& close,
+                                  long step);
+  [[noreturn]] void stop_too_close(std::size_t p, std::size_t q, std::int64_t node, int dir,
+                                   long step, const std::string& what) const;
+  void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
+  void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
+  static void add_link(State& st, const SurfaceState& s, const LinkCut& cut);
+  static void sort_links(State& st);
 
   FluidParams fluid_;
   LatticeExtent lattice_;
   std::vector<ParticleSpec> specs_;
   std::vector<State> state_;
   std::vector<std::uint8_t> mask_, scratch_;
-  std::vector<LinkCut> cuts_;
-  std::vector<std::array<double, 3>>
-      points_;  ///< crossing point of each link (solver frame, unwrapped)
-  std::vector<MovingLink> links_;
-  std::vector<double> shifted_;
+  std::vector<std::uint32_t> dirs_;  ///< per node: the directions of the links being compared
   bool initialised_ = false;
   bool any_solid_ = false;
   bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
   double link_mass_rate_ = 0.0, mass_links_ = 0.0;
+  std::int64_t total_links_ = 0;
 };
 
 }  // namespace lbfea::fluid

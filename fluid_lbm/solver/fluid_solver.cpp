@@ -1,6 +1,8 @@
 #include "fluid_lbm/solver/fluid_solver.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <stdexcept>
 
@@ -162,14 +164,21 @@ class LatticeSolver final : public FluidSolver {
     return all;
   }
 
-  void set_moving_links(const std::vector<MovingLink>& links) override {
+  void set_moving_link_parts(std::span<const std::span<const MovingLink>> parts) override {
     const Grid& g = p_.grid;
     const std::int64_t st = pop_.stride();
-    moving_.resize(links.size());
-    moving_value_.resize(links.size());
-    moving_momentum_.assign(links.size(), 0.0);
-    for (std::size_t k = 0; k < links.size(); ++k) {
-      const MovingLink& l = links[k];
+    std::vector<std::size_t> first(parts.size() + 1, 0);
+    for (std::size_t p = 0; p < parts.size(); ++p) first[p + 1] = first[p] + parts[p].size();
+    if (std::uint64_t(Q) * std::uint64_t(st) > std::uint64_t(UINT32_MAX))
+      throw std::length_error(
+          "moving links: the lattice has more than 2^32 population slots (about 226 million "
+          "nodes), beyond the 32-bit link slots");
+    moving_even_.resize(first.back());
+    moving_odd_.resize(first.back());
+    moving_add_.resize(first.back());
+    moving_value_.resize(first.back());
+    moving_momentum_.assign(first.back(), 0.0);
+    const auto install = [&](const MovingLink& l, std::size_t k) {
       const int i = l.dir, o = opposite(i);
       const int x = int(l.node % g.nx), y = int((l.node / g.nx) % g.ny),
                 z = int(l.node / (std::int64_t(g.nx) * g.ny));
@@ -178,9 +187,15 @@ class LatticeSolver final : public FluidSolver {
       // Even: r's post-collision f*_i sits in its own slot o; r's odd half gathers direction o
       // from slot i of r + c_i. Odd: r scattered f*_i into slot i of r + c_i; r's next even half
       // reads direction o from its own slot o.
-      moving_[k] = {std::int64_t(o) * st + n, std::int64_t(i) * st + far,
-                    std::int64_t(i) * st + far, std::int64_t(o) * st + n, T(-6.0 * weight(i) * cu)};
-    }
+      moving_even_[k] = {std::uint32_t(std::int64_t(o) * st + n),
+                         std::uint32_t(std::int64_t(i) * st + far)};
+      moving_odd_[k] = {std::uint32_t(std::int64_t(i) * st + far),
+                        std::uint32_t(std::int64_t(o) * st + n)};
+      moving_add_[k] = T(-6.0 * weight(i) * cu);
+    };
+#pragma omp parallel for schedule(dynamic) if (first.back() >= 4096)
+    for (std::size_t p = 0; p < parts.size(); ++p)
+      for (std::size_t j = 0; j < parts[p].size(); ++j) install(parts[p][j], first[p] + j);
   }
   const std::vector<double>& link_momentum() const override {
     return moving_momentum_;
@@ -323,8 +338,10 @@ class LatticeSolver final : public FluidSolver {
     const T* tau = tau_.empty() ? nullptr : tau_.data();
     const auto& even_links = links_.after_even;
     const auto& odd_links = links_.after_odd;
-    const detail::MovingSlots<T>* moving = moving_.data();
-    const std::int64_t n_moving = std::int64_t(moving_.size());
+    const detail::MovingPair* moving_even = moving_even_.data();
+    const detail::MovingPair* moving_odd = moving_odd_.data();
+    const T* moving_add = moving_add_.data();
+    const std::int64_t n_moving = std::int64_t(moving_add_.size());
     T* moving_value = moving_value_.data();
     double* moving_momentum = moving_momentum_.data();
     const long t0 = t_;
@@ -353,7 +370,8 @@ class LatticeSolver final : public FluidSolver {
           detail::apply_links(f, even_links.data(), std::int64_t(even_links.size()));
         }
         if (n_moving > 0)
-          detail::apply_moving_links<false>(f, moving, n_moving, moving_value, moving_momentum);
+          detail::apply_moving_links(f, moving_even, moving_add, n_moving, moving_value,
+                                     moving_momentum);
       } else {
         if (shear != nullptr)
           detail::half_step<true, T, Force, NodeTau>(f, st, g, op, F, tau, lambda, odd_rows);
@@ -366,7 +384,8 @@ class LatticeSolver final : public FluidSolver {
           detail::apply_links(f, odd_links.data(), std::int64_t(odd_links.size()));
         }
         if (n_moving > 0)
-          detail::apply_moving_links<true>(f, moving, n_moving, moving_value, moving_momentum);
+          detail::apply_moving_links(f, moving_odd, moving_add, n_moving, moving_value,
+                                     moving_momentum);
       }
     }
     t_ += n;
@@ -378,7 +397,8 @@ class LatticeSolver final : public FluidSolver {
   BodyForce<T> force_;
   LeesEdwardsFaces<T> shear_;  ///< inactive unless the y faces are Lees-Edwards
   std::vector<T> tau_;
-  std::vector<detail::MovingSlots<T>> moving_;
+  std::vector<detail::MovingPair> moving_even_, moving_odd_;  ///< per parity
+  std::vector<T> moving_add_;
   std::vector<T> moving_value_;
   std::vector<double> moving_momentum_;
   const std::vector<std::uint8_t>* mask_ = nullptr;

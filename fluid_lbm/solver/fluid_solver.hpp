@@ -39,6 +39,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -107,7 +108,14 @@ class FluidSolver {
   virtual Diagnostics diagnose() const = 0;
 
   /// Replaces the moving-boundary links (see the header comment); an empty list removes them.
-  virtual void set_moving_links(const std::vector<MovingLink>& links) = 0;
+  void set_moving_links(const std::vector<MovingLink>& links) {
+    const std::span<const MovingLink> all(links);
+    set_moving_link_parts(std::span(&all, 1));
+  }
+  /// The same for a list given in consecutive parts (one per particle; link k of the whole list,
+  /// as link_momentum() numbers them, is part 0's links, then part 1's, ...), installed in
+  /// parallel.
+  virtual void set_moving_link_parts(std::span<const std::span<const MovingLink>> parts) = 0;
   /// Per link of the last step taken: m = f*_i + f_i' (force on the boundary F = c_i m).
   virtual const std::vector<double>& link_momentum() const = 0;
   /// Nodes excluded from diagnose() (one byte per interior node, x fastest; non-zero = excluded),

@@ -1,7 +1,8 @@
 // The incremental link search (LinkTracker, issue 14) against the from-scratch one
 // (find_cut_links) over long moving runs: every step, every cut link, its crossing q, its
 // barycentrics and its triangle must be identical (exact equality: the tracker promises the same
-// arithmetic, not an approximation), and the reverse-link index must match a search of the result.
+// arithmetic, not an approximation), and the reverse-link index and far node must match a search of
+// the result.
 // The surfaces translate, rotate and deform at up to 0.05 lattice spacings per step (several times
 // a suspension's speeds, so the skin is crossed and the list rebuilt many times), straddle a
 // periodic face, approach a bounded one, and start with vertices exactly on lattice nodes (q = 0
@@ -55,8 +56,10 @@ void expect_same(const std::vector<LinkCut>& a, const std::vector<LinkCut>& b, i
 }
 
 void expect_reverse(const LatticeExtent& L, const std::vector<LinkCut>& cuts,
-                    const std::vector<std::int32_t>& reverse, int step) {
+                    const std::vector<std::int32_t>& reverse, const std::vector<std::int64_t>& far,
+                    int step) {
   ASSERT_EQ(reverse.size(), cuts.size());
+  ASSERT_EQ(far.size(), cuts.size());
   const int n[3] = {L.nx, L.ny, L.nz};
   for (std::size_t k = 0; k < cuts.size(); ++k) {
     const std::int64_t node = cuts[k].node;
@@ -70,6 +73,7 @@ void expect_reverse(const LatticeExtent& L, const std::vector<LinkCut>& cuts,
       else
         on = on && x[a] >= 0 && x[a] < n[a];
     }
+    ASSERT_EQ(far[k], on ? L.index(x[0], x[1], x[2]) : -1) << "step " << step << " link " << k;
     std::int32_t want = -1;
     if (on) {
       const LinkCut key{L.index(x[0], x[1], x[2]), d3q19::opposite(cuts[k].dir), 0, 0, 0, 0};
@@ -100,7 +104,7 @@ void run_and_compare(const Run& r, int steps, double skin) {
     const std::vector<LinkCut> scratch = find_cut_links(r.lattice, s, r.side);
     const std::vector<LinkCut>& tracked = tracker.find(r.lattice, s, r.side);
     expect_same(scratch, tracked, n);
-    expect_reverse(r.lattice, tracked, tracker.reverse(), n);
+    expect_reverse(r.lattice, tracked, tracker.reverse(), tracker.far(), n);
     if (::testing::Test::HasFatalFailure()) return;
   }
   // The point of the tracker: far fewer searches than steps, yet more than one (the skin was

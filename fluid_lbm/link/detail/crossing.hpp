@@ -37,14 +37,38 @@ constexpr double kEdgeTol = 1e-12;
 /// triangle: p in [lo, hi] per axis and, per (y, z) row, x in row_range.
 struct FamilyTest {
   V3 a, e1, e2, dir, pv, nrm;
-  double inv = 0, s_lo = 0, s_hi = 0, margin = 0;
+  double margin = 0, inv = 0, s_lo = 0, s_hi = 0;
   bool parallel = false;  ///< link parallel to the triangle's plane: no crossing
   bool want_forward = false, want_reverse = false;
   int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
 
-  FamilyTest(V3 a_, V3 b, V3 c, int i, LinkSide side) : a(a_) {
-    e1 = sub(b, a);
-    e2 = sub(c, a);
+  /// What does not depend on the family: computed once per triangle.
+  struct Triangle {
+    V3 a, e1, e2, nrm;
+    double margin;
+    int lo[3][2], hi[3][2];  ///< per axis: for e_d <= 0 and e_d > 0 (lo), e_d >= 0 and e_d < 0 (hi)
+    Triangle(V3 a_, V3 b, V3 c) : a(a_) {
+      e1 = sub(b, a);
+      e2 = sub(c, a);
+      nrm = cross(e1, e2);
+      margin = 1e-9 * (std::abs(nrm.x) + std::abs(nrm.y) + std::abs(nrm.z)) + 1e-12;
+      const double mn[3] = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}),
+                            std::min({a.z, b.z, c.z})};
+      const double mx[3] = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}),
+                            std::max({a.z, b.z, c.z})};
+      for (int d = 0; d < 3; ++d) {
+        lo[d][0] = static_cast<int>(std::ceil(mn[d] - 0.0));
+        lo[d][1] = static_cast<int>(std::ceil(mn[d] - 1.0));
+        hi[d][0] = static_cast<int>(std::floor(mx[d] + 0.0));
+        hi[d][1] = static_cast<int>(std::floor(mx[d] + 1.0));
+      }
+    }
+  };
+
+  FamilyTest(V3 a, V3 b, V3 c, int i, LinkSide side) : FamilyTest(Triangle(a, b, c), i, side) {}
+
+  FamilyTest(const Triangle& t, int i, LinkSide side)
+      : a(t.a), e1(t.e1), e2(t.e2), nrm(t.nrm), margin(t.margin) {
     dir = {double(d3q19::c[i][0]), double(d3q19::c[i][1]), double(d3q19::c[i][2])};
     pv = cross(dir, e2);
     const double det = dot(e1, pv);
@@ -53,23 +77,17 @@ struct FamilyTest {
     want_forward = side == LinkSide::Both || (side == LinkSide::Entering) == (det > 0.0);
     want_reverse = side == LinkSide::Both || (side == LinkSide::Entering) == (det < 0.0);
     inv = 1.0 / det;
-    const double mn[3] = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}),
-                          std::min({a.z, b.z, c.z})};
-    const double mx[3] = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}),
-                          std::max({a.z, b.z, c.z})};
     for (int d = 0; d < 3; ++d) {
       const int e = d3q19::c[i][d];
-      lo[d] = static_cast<int>(std::ceil(mn[d] - (e > 0 ? 1.0 : 0.0)));
-      hi[d] = static_cast<int>(std::floor(mx[d] + (e < 0 ? 1.0 : 0.0)));
+      lo[d] = t.lo[d][e > 0 ? 1 : 0];
+      hi[d] = t.hi[d][e < 0 ? 1 : 0];
     }
     // Along x only the starts whose segment reaches the triangle's plane can cross it: the
     // signed distance s(x) = nrm . (p - a) must lie between 0 and -nrm . e_i. This only prunes
     // (with a margin); the exact test decides.
-    nrm = cross(e1, e2);
     const double reach = -dot(nrm, dir);
     s_lo = std::min(0.0, reach);
     s_hi = std::max(0.0, reach);
-    margin = 1e-9 * (std::abs(nrm.x) + std::abs(nrm.y) + std::abs(nrm.z)) + 1e-12;
   }
 
   /// The x range of starts in row (y, z) whose segment can reach the plane (within lo/hi).

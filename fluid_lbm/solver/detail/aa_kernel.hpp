@@ -116,30 +116,30 @@ void apply_links(T* __restrict f, const Link* links, std::int64_t n) {
   }
 }
 
-/// One moving-boundary link as storage slots: the post-collision population leaving the fluid node
-/// towards the boundary (src) and the slot its bounce-back arrives in (dst), for each parity.
-template <class T>
-struct MovingSlots {
-  std::int64_t even_src, even_dst, odd_src, odd_dst;
-  T add;  ///< -6 w_i (c_i . u_b), eq. (2.14)
+/// One moving-boundary link's storage slots for one parity: where the post-collision population
+/// leaving the fluid node towards the boundary sits (src) and where its bounce-back arrives (dst).
+/// 32-bit offsets into the population array (FluidSolver refuses lattices too large for them):
+/// the bounce-back sweep streams these lists once per step, so their size is its cost.
+struct MovingPair {
+  std::uint32_t src, dst;
 };
 
 /// Applies moving-boundary links in two phases (read all sources, then write all destinations), so
-/// a destination may be another link's source (a membrane: fluid on both sides). Records the
-/// momentum bracket of each link relative to the rest state, m = (f* - w_i) + (f_i' - w_i).
-/// Call inside a parallel region.
-template <bool Odd, class T>
-void apply_moving_links(T* __restrict f, const MovingSlots<T>* links, std::int64_t n, T* value,
-                        double* momentum) {
+/// a destination may be another link's source (a membrane: fluid on both sides). `add` is
+/// -6 w_i (c_i . u_b) per link, eq. (2.14). Records the momentum bracket of each link relative to
+/// the rest state, m = (f* - w_i) + (f_i' - w_i). Call inside a parallel region.
+template <class T>
+void apply_moving_links(T* __restrict f, const MovingPair* pairs, const T* add, std::int64_t n,
+                        T* value, double* momentum) {
 #pragma omp for schedule(static)
   for (std::int64_t k = 0; k < n; ++k) {
-    const T out = f[Odd ? links[k].odd_src : links[k].even_src];
-    const T back = out + links[k].add;
+    const T out = f[pairs[k].src];
+    const T back = out + add[k];
     value[k] = back;
     momentum[k] = double(out) + double(back);
   }
 #pragma omp for schedule(static)
-  for (std::int64_t k = 0; k < n; ++k) f[Odd ? links[k].odd_dst : links[k].even_dst] = value[k];
+  for (std::int64_t k = 0; k < n; ++k) f[pairs[k].dst] = value[k];
 }
 
 }  // namespace lbfea::fluid::detail
