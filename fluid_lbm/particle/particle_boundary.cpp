@@ -277,8 +277,9 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   //    was found too (a link that crosses the surface twice);
   //  * membrane: keep every link and add its reverse where the cast missed it (same crossing
   //    point, q' = 1 - q), so each cut lattice link bounces back from both ends.
-  std::vector<std::int32_t> kept(found.size(), -1);  // index in st.cuts of found[k]
-  std::vector<LinkCut> reverses;                     // membranes: reverse links the cast missed
+  std::vector<std::int32_t>& kept = st.kept;  // index in st.cuts of found[k]
+  kept.assign(found.size(), -1);
+  std::vector<LinkCut> reverses;  // membranes: reverse links the cast missed
   for (std::size_t k = 0; k < found.size(); ++k) {
     const LinkCut& cut = found[k];
     if (mask_[std::size_t(cut.node)] != 0) continue;

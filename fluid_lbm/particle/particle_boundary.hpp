@@ -172,6 +172,7 @@ class ParticleBoundary {
     std::size_t offset = 0;  ///< first link's index in the solver's list (link_momentum)
     // This update's work (kept to reuse the storage).
     std::vector<std::int64_t> enclosed, added, gone;
+    std::vector<std::int32_t> kept;
     BoundaryUpdate u;
   };
   /// Finds, filters and installs particle p's links (section 2.3 rules below); thread-safe for

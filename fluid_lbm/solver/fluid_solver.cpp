@@ -178,11 +178,9 @@ class LatticeSolver final : public FluidSolver {
     moving_add_.resize(first.back());
     moving_value_.resize(first.back());
     moving_momentum_.assign(first.back(), 0.0);
-    const auto install = [&](const MovingLink& l, std::size_t k) {
+    const auto install = [&](const MovingLink& l, std::size_t k, std::int64_t n) {
       const int i = l.dir, o = opposite(i);
-      const int x = int(l.node % g.nx), y = int((l.node / g.nx) % g.ny),
-                z = int(l.node / (std::int64_t(g.nx) * g.ny));
-      const std::int64_t n = g.index(x, y, z), far = n + g.offset(i);  // far may be a ghost
+      const std::int64_t far = n + g.offset(i);  // far may be a ghost
       const double cu = c[i][0] * l.ub[0] + c[i][1] * l.ub[1] + c[i][2] * l.ub[2];
       // Even: r's post-collision f*_i sits in its own slot o; r's odd half gathers direction o
       // from slot i of r + c_i. Odd: r scattered f*_i into slot i of r + c_i; r's next even half
@@ -194,8 +192,20 @@ class LatticeSolver final : public FluidSolver {
       moving_add_[k] = T(-6.0 * weight(i) * cu);
     };
 #pragma omp parallel for schedule(dynamic) if (first.back() >= 4096)
-    for (std::size_t p = 0; p < parts.size(); ++p)
-      for (std::size_t j = 0; j < parts[p].size(); ++j) install(parts[p][j], first[p] + j);
+    for (std::size_t p = 0; p < parts.size(); ++p) {
+      // A particle's links come sorted by node: the storage index is found once per node.
+      std::int64_t node = -1, n = 0;
+      for (std::size_t j = 0; j < parts[p].size(); ++j) {
+        const MovingLink& l = parts[p][j];
+        if (l.node != node) {
+          node = l.node;
+          const int x = int(node % g.nx), y = int((node / g.nx) % g.ny),
+                    z = int(node / (std::int64_t(g.nx) * g.ny));
+          n = g.index(x, y, z);
+        }
+        install(l, first[p] + j, n);
+      }
+    }
   }
   const std::vector<double>& link_momentum() const override {
     return moving_momentum_;
