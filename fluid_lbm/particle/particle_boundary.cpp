@@ -267,8 +267,10 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   const std::vector<std::int32_t>& reverse = st.tracker.reverse();
   const std::vector<std::int64_t>& far_node = st.tracker.far();
   st.cuts.clear();
-  st.points.clear();
   st.links.clear();
+  // The crossing points (for load()) are found from these when asked.
+  st.xyz.assign(s.xyz.begin(), s.xyz.end());
+  st.triangles.assign(s.triangles.begin(), s.triangles.end());
   // Bounce-back conserves mass only if every kept link is consistent with the node flags: a
   // link's population must not also stream to the far node. Where the surface passes exactly
   // through a node (q = 1 seen from one end is q = 0 from the other, which the cast does not
@@ -325,15 +327,19 @@ void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut&
   MovingLink l;
   l.node = cut.node;
   l.dir = cut.dir;
+  for (int v = 0; v < 3; ++v)
+    for (int a = 0; a < 3; ++a) l.ub[a] += b[v] * s.velocity[3 * std::size_t(t[v]) + a];
+  st.cuts.push_back(cut);
+  st.links.push_back(l);
+}
+
+std::array<double, 3> ParticleBoundary::crossing_point(const State& st, const LinkCut& cut) {
+  const std::int32_t* t = &st.triangles[3 * std::size_t(cut.triangle)];
+  const double b[3] = {1.0 - cut.b1 - cut.b2, cut.b1, cut.b2};
   std::array<double, 3> point{0.0, 0.0, 0.0};
   for (int v = 0; v < 3; ++v)
-    for (int a = 0; a < 3; ++a) {
-      l.ub[a] += b[v] * s.velocity[3 * std::size_t(t[v]) + a];
-      point[a] += b[v] * s.xyz[3 * std::size_t(t[v]) + a];
-    }
-  st.cuts.push_back(cut);
-  st.points.push_back(point);
-  st.links.push_back(l);
+    for (int a = 0; a < 3; ++a) point[a] += b[v] * st.xyz[3 * std::size_t(t[v]) + a];
+  return point;
 }
 
 void ParticleBoundary::add_unmatched_links(std::size_t p, const SurfaceState& s,
@@ -393,18 +399,14 @@ void ParticleBoundary::sort_links(State& st) {
     return l.node != r.node ? l.node < r.node : l.dir < r.dir;
   });
   std::vector<LinkCut> c2;
-  std::vector<std::array<double, 3>> p2;
   std::vector<MovingLink> l2;
   c2.reserve(order.size());
-  p2.reserve(order.size());
   l2.reserve(order.size());
   for (std::size_t k : order) {
     c2.push_back(st.cuts[k]);
-    p2.push_back(st.points[k]);
     l2.push_back(st.links[k]);
   }
   st.cuts = std::move(c2);
-  st.points = std::move(p2);
   st.links = std::move(l2);
 }
 
@@ -470,24 +472,29 @@ std::int64_t ParticleBoundary::settle_close_links(
   // opposite direction already marked flags the node. Which particle flags a node depends on the
   // threads' order, the set of flagged nodes does not, and each flagged node is then judged from
   // every particle's links there, so the outcome is the same for any thread count.
+  // Each entry holds the update it was written in (high 32 bits) beside the mask, so no pass is
+  // needed to clear the masks afterwards: an entry from an older update reads as empty.
   if (dirs_.empty()) dirs_.assign(mask_.size(), 0);
+  if (++generation_ == 0) {  // 2^32 updates: start the count again
+    std::fill(dirs_.begin(), dirs_.end(), 0);
+    generation_ = 1;
+  }
+  const std::uint64_t stamp = std::uint64_t(generation_) << 32;
   std::vector<std::vector<std::int64_t>> flagged(n);
   const std::ptrdiff_t m = std::ptrdiff_t(involved.size());
 #pragma omp parallel for schedule(dynamic)
   for (std::ptrdiff_t j = 0; j < m; ++j) {
     const std::size_t p = involved[std::size_t(j)];
     for (const LinkCut& l : state_[p].cuts) {
-      const std::uint32_t bit = 1u << l.dir, opp = 1u << opposite(l.dir);
-      const std::uint32_t old = std::atomic_ref<std::uint32_t>(dirs_[std::size_t(l.node)])
-                                    .fetch_or(bit, std::memory_order_relaxed);
-      if (old & (bit | opp)) flagged[p].push_back(l.node);
+      const std::uint64_t bit = 1u << l.dir, opp = 1u << opposite(l.dir);
+      std::atomic_ref<std::uint64_t> entry(dirs_[std::size_t(l.node)]);
+      std::uint64_t old = entry.load(std::memory_order_relaxed), mine;
+      do {
+        mine = (old & ~0xffffffffull) == stamp ? old : stamp;
+      } while (!entry.compare_exchange_weak(old, mine | bit, std::memory_order_relaxed));
+      if (mine & (bit | opp)) flagged[p].push_back(l.node);
     }
   }
-#pragma omp parallel for schedule(dynamic)
-  for (std::ptrdiff_t j = 0; j < m; ++j)
-    for (const LinkCut& l : state_[involved[std::size_t(j)]].cuts)
-      std::atomic_ref<std::uint32_t>(dirs_[std::size_t(l.node)])
-          .store(0, std::memory_order_relaxed);
 
   std::vector<std::pair<std::int64_t, std::size_t>> nodes;  // (flagged node, a particle there)
   for (std::size_t p = 0; p < n; ++p)
@@ -559,12 +566,10 @@ std::int64_t ParticleBoundary::settle_close_links(
         continue;
       }
       st.cuts[w] = st.cuts[k];
-      st.points[w] = st.points[k];
       st.links[w] = st.links[k];
       ++w;
     }
     st.cuts.resize(w);
-    st.points.resize(w);
     st.links.resize(w);
   }
   return dropped;
@@ -607,8 +612,8 @@ ParticleLoad ParticleBoundary::load(const FluidSolver& solver, std::size_t p,
   ParticleLoad load;
   for (std::size_t k = 0; k < st.cuts.size(); ++k) {
     const std::array<double, 3> f = link_force(st.cuts[k].dir, m[k]);
-    const double r[3] = {st.points[k][0] - about[0], st.points[k][1] - about[1],
-                         st.points[k][2] - about[2]};
+    const std::array<double, 3> point = crossing_point(st, st.cuts[k]);
+    const double r[3] = {point[0] - about[0], point[1] - about[1], point[2] - about[2]};
     for (int a = 0; a < 3; ++a) load.force[a] += f[a];
     const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
     if (len > 0.0) load.normal += (f[0] * r[0] + f[1] * r[1] + f[2] * r[2]) / len;

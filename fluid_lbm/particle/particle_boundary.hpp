@@ -167,8 +167,9 @@ class ParticleBoundary {
     LinkTracker tracker;               ///< the surface's cut links, step after step
     std::vector<double> shifted;       ///< the surface in the link finder's frame (node at i)
     std::vector<LinkCut> cuts;         ///< sorted by (node, dir)
-    std::vector<std::array<double, 3>> points;  ///< crossing point of each link (solver frame)
     std::vector<MovingLink> links;
+    std::vector<double> xyz;  ///< the surface the links were found on (solver frame)
+    std::vector<std::int32_t> triangles;
     std::size_t offset = 0;  ///< first link's index in the solver's list (link_momentum)
     // This update's work (kept to reuse the storage).
     std::vector<std::int64_t> enclosed, added, gone;
@@ -197,6 +198,8 @@ class ParticleBoundary {
   void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
   void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
   static void add_link(State& st, const SurfaceState& s, const LinkCut& cut);
+  /// Where a link crosses the surface it was found on (solver frame, unwrapped).
+  static std::array<double, 3> crossing_point(const State& st, const LinkCut& cut);
   static void sort_links(State& st);
 
   FluidParams fluid_;
@@ -204,7 +207,8 @@ class ParticleBoundary {
   std::vector<ParticleSpec> specs_;
   std::vector<State> state_;
   std::vector<std::uint8_t> mask_, scratch_;
-  std::vector<std::uint32_t> dirs_;  ///< per node: the directions of the links being compared
+  std::vector<std::uint64_t> dirs_;  ///< per node: update stamp (high half), link directions (low)
+  std::uint32_t generation_ = 0;
   bool initialised_ = false;
   bool any_solid_ = false;
   bool allow_close_ = false;

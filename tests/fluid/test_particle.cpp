@@ -9,6 +9,8 @@
 
 #include <map>
 
+#include <omp.h>
+
 #include "coupling_protocol/errors/errors.hpp"
 #include "fluid_lbm/coupled/contact_guard.hpp"
 #include "fluid_lbm/lattice/d3q19.hpp"
@@ -404,4 +406,107 @@ TEST(GeodesicSphere, ClosedOutwardAndCountedRight) {
             icosphere(2, 5.0, {0, 0, 0}).node_count());
   EXPECT_NEAR(geodesic_sphere(4, 5.0, {0, 0, 0}).volume(), icosphere(2, 5.0, {0, 0, 0}).volume(),
               1e-9);
+}
+
+namespace {
+
+/// Eight membrane spheres on a 2 x 2 x 2 grid, neighbours' surfaces 0.35 apart (well inside a
+/// link), wobbling so that links change between updates, with the near-contact model's rule on:
+/// a link two surfaces cut goes to the nearer crossing.
+struct CloseMembranes {
+  std::vector<TriangleMesh> meshes;
+  std::vector<std::vector<double>> vel;
+  std::vector<std::vector<double>> at(int n) const {
+    std::vector<std::vector<double>> x(meshes.size());
+    for (std::size_t p = 0; p < meshes.size(); ++p) {
+      x[p] = meshes[p].xyz;
+      for (std::size_t k = 0; k < x[p].size(); ++k)
+        x[p][k] += 0.03 * n * std::sin(double(7 * p + 3 * k) + 0.2 * n) * (k % 3 == 1 ? 1.0 : 0.5);
+    }
+    return x;
+  }
+  CloseMembranes() {
+    const double r = 3.8, pitch = 2 * r + 0.35;
+    for (int k = 0; k < 8; ++k) {
+      const std::array<double, 3> c{4.6 + pitch * (k & 1), 4.3 + pitch * ((k >> 1) & 1),
+                                    4.45 + pitch * (k >> 2)};
+      meshes.push_back(icosphere(3, r, c));
+      vel.emplace_back(meshes.back().xyz.size(), 0.0);
+      for (std::size_t j = 0; j < vel.back().size(); ++j) vel.back()[j] = 1e-3 * double(j % 5);
+    }
+  }
+};
+
+struct BoundaryRun {
+  std::vector<std::vector<LinkCut>> cuts;
+  std::vector<std::vector<double>> ub;
+  std::int64_t shared = 0;
+};
+
+BoundaryRun run_close_membranes(int threads, int updates) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  const CloseMembranes scene;
+  auto solver = FluidSolver::create(periodic_box(20, 0.8), Precision::Double);
+  solver->initialize([](int, int, int) { return NodeState{}; });
+  ParticleBoundary boundary(periodic_box(20, 0.8),
+                            std::vector<ParticleSpec>(8, {ParticleKind::Membrane, 0.0}));
+  boundary.allow_close_surfaces(true);
+  BoundaryRun out;
+  for (int n = 0; n < updates; ++n) {
+    const auto x = scene.at(n);
+    std::vector<SurfaceState> s;
+    for (std::size_t p = 0; p < 8; ++p)
+      s.push_back({x[p], scene.vel[p], scene.meshes[p].triangles});
+    out.shared += boundary.update(*solver, s).shared;
+    solver->advance(1);
+  }
+  for (std::size_t p = 0; p < 8; ++p) {
+    const auto c = boundary.cuts(p);
+    out.cuts.emplace_back(c.begin(), c.end());
+  }
+  omp_set_num_threads(saved);
+  return out;
+}
+
+}  // namespace
+
+TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNearerCrossingWins) {
+  // Particles are updated in parallel and their links of one node compared through an atomic
+  // mask whose order depends on the threads: the links must not. And the rule itself, against an
+  // independent reference: every (node, direction) some surface cuts is kept by exactly one
+  // surface, the one whose crossing is nearest the node (find_cut_links per surface, merged here).
+  const BoundaryRun one = run_close_membranes(1, 12), two = run_close_membranes(2, 12);
+  EXPECT_GT(one.shared, 0) << "the scene must have links two surfaces cut";
+  EXPECT_EQ(one.shared, two.shared);
+  for (std::size_t p = 0; p < 8; ++p) {
+    ASSERT_EQ(one.cuts[p].size(), two.cuts[p].size()) << "particle " << p;
+    for (std::size_t k = 0; k < one.cuts[p].size(); ++k) {
+      EXPECT_EQ(one.cuts[p][k].node, two.cuts[p][k].node);
+      EXPECT_EQ(one.cuts[p][k].dir, two.cuts[p][k].dir);
+      EXPECT_EQ(one.cuts[p][k].q, two.cuts[p][k].q);
+    }
+  }
+  // Reference at the last update (n = 11), in the link finder's frame (node i at i).
+  const CloseMembranes scene;
+  const auto x = scene.at(11);
+  const LatticeExtent L{20, 20, 20, {true, true, true}};
+  std::map<std::pair<std::int64_t, int>, std::pair<double, std::size_t>> nearest;
+  for (std::size_t p = 0; p < 8; ++p) {
+    std::vector<double> shifted = x[p];
+    for (double& v : shifted) v -= 0.5;
+    for (const LinkCut& c : find_cut_links(L, {shifted, scene.meshes[p].triangles})) {
+      auto [it, fresh] = nearest.try_emplace({c.node, c.dir}, c.q, p);
+      if (!fresh && c.q < it->second.first) it->second = {c.q, p};
+    }
+  }
+  std::size_t kept = 0;
+  for (std::size_t p = 0; p < 8; ++p)
+    for (const LinkCut& c : one.cuts[p]) {
+      const auto it = nearest.find({c.node, c.dir});
+      if (it == nearest.end()) continue;  // a reverse added for a membrane (q' = 1 - q)
+      EXPECT_EQ(it->second.second, p) << "node " << c.node << " dir " << c.dir;
+      ++kept;
+    }
+  EXPECT_EQ(kept, nearest.size()) << "every cut (node, direction) kept by one surface";
 }
