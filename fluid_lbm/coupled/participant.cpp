@@ -91,6 +91,8 @@ class FluidParticipant {
   bool near_contact_ = false;  ///< [contact] enabled: surfaces may come within a link
   std::string status_ = "ok";
   double wait_s_ = 0.0, step_s_ = 0.0, link_s_ = 0.0;
+  double first_link_s_ = 0.0;  ///< the first update of this process (all link lists built anew)
+  bool first_update_done_ = false;
   std::int64_t repeats_ = 0, coupling_steps_ = 0;
 };
 
@@ -238,7 +240,10 @@ std::uint32_t FluidParticipant::take_surfaces() {
   }
   t0 = clock_type::now();
   const BoundaryUpdate u = boundary_->update(*solver_, surfaces_->states());
-  link_s_ += since(t0);
+  const double took = since(t0);
+  link_s_ += took;
+  if (!first_update_done_) first_link_s_ = took;
+  first_update_done_ = true;
   links_.note(u);
   if (!initialised_) initialise(u);
   if (cfg_.iterated && !repeat) {
@@ -267,13 +272,17 @@ void FluidParticipant::initialise(const BoundaryUpdate& u) {
 
 /// The k lattice steps of one coupling step, accumulating the link forces, with the fluid checks.
 void FluidParticipant::lattice_steps() {
+  const auto t0 = clock_type::now();
   traffic_.start(*boundary_);
+  link_s_ += since(t0);
   for (std::int64_t sub = 0; sub < k_; ++sub) {
     const auto t0 = clock_type::now();
     solver_->advance(1);
     boundary_->stepped();
     step_s_ += since(t0);
+    const auto t1 = clock_type::now();
     traffic_.accumulate(*boundary_, *solver_, long(k_));
+    link_s_ += since(t1);
     const long done = solver_->time();
     if (done % setup_.check_interval == 0) check();
     ctx_.status.update(done);
@@ -284,7 +293,9 @@ void FluidParticipant::publish_tractions() {
   const auto t0 = clock_type::now();
   proto::TractionSlot& slot = ep_->traction_slot(step_);
   wait_s_ += since(t0);
+  const auto t1 = clock_type::now();
   traffic_.publish(*boundary_, *scene_, surfaces_->states(), slot);
+  link_s_ += since(t1);
   ep_->publish_tractions(std::uint32_t(k_));
 }
 
@@ -322,6 +333,7 @@ coupling::RunResult FluidParticipant::report() {
   m["unmatched_links"] = links_.unmatched;
   m["seconds_lattice"] = step_s_;
   m["seconds_links"] = link_s_;
+  m["seconds_links_first_update"] = first_link_s_;
   m["seconds_waiting_for_solid"] = wait_s_;
   m.update(proto::scheme_metrics(
       cfg_, coupling_steps_ > 0 ? 1.0 + double(repeats_) / double(coupling_steps_) : 1.0));

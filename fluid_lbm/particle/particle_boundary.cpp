@@ -180,6 +180,15 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   u.shared = settle_close_links(close, solver.time());
 
   // 5. Install them: link k of the solver's list is particle p's link k - offset(p).
+  // The mass the links' moving-wall terms give the fluid per step, summed per particle (in
+  // parallel) and then over particles in order.
+  std::vector<double> rate(specs_.size(), 0.0);
+#pragma omp parallel for schedule(dynamic) if (parallel)
+  for (std::ptrdiff_t p = 0; p < n_particles; ++p)
+    for (const MovingLink& l : state_[std::size_t(p)].links)
+      rate[std::size_t(p)] -=
+          6.0 * weight(l.dir) *
+          (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
   std::vector<std::span<const MovingLink>> parts(specs_.size());
   std::size_t offset = 0;
   link_mass_rate_ = 0.0;
@@ -188,9 +197,7 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     st.offset = offset;
     offset += st.links.size();
     parts[p] = st.links;
-    for (const MovingLink& l : st.links)
-      link_mass_rate_ -= 6.0 * weight(l.dir) *
-                         (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
+    link_mass_rate_ += rate[p];
   }
   u.links = std::int64_t(offset);
   solver.set_moving_link_parts(parts);
