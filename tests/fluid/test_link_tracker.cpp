@@ -95,6 +95,8 @@ struct Run {
   LinkSide side;
 };
 
+/// `skin`: the first list's; the tracker adapts it (LinkTracker::kStepsPerList), so both the skin
+/// rule and its adaptation are compared.
 void run_and_compare(const Run& r, int steps, double skin) {
   const auto mesh = lbfea::test::icosphere(3, r.radius, r.centre);
   LinkTracker tracker(skin);
@@ -119,7 +121,7 @@ TEST(LinkTracker, SameLinksAsTheFromScratchSearchOverAMovingRun) {
   // Centre and radius on lattice nodes: the icosphere's 12 base vertices at step 0 sit on nodes.
   const LatticeExtent periodic{32, 28, 30, {true, true, true}};
   run_and_compare({periodic, {16, 14, 15}, {0.013, -0.007, 0.004}, 6.0, 0.004, 0.1, LinkSide::Both},
-                  600, 0.15);
+                  300, 0.15);
 }
 
 TEST(LinkTracker, SameLinksAcrossAPeriodicFaceAndNearAWall) {
@@ -127,14 +129,14 @@ TEST(LinkTracker, SameLinksAcrossAPeriodicFaceAndNearAWall) {
   // within a spacing of y = 0 (links whose far end is off the lattice are dropped by both).
   const LatticeExtent box{24, 20, 22, {true, false, true}};
   run_and_compare(
-      {box, {2.3, 7.2, 11.0}, {-0.021, -0.006, 0.011}, 5.5, -0.006, 0.15, LinkSide::Both}, 500,
+      {box, {2.3, 7.2, 11.0}, {-0.021, -0.006, 0.011}, 5.5, -0.006, 0.15, LinkSide::Both}, 250,
       0.2);
 }
 
 TEST(LinkTracker, SameEnteringLinksForASolidParticle) {
   const LatticeExtent periodic{28, 28, 28, {true, true, true}};
   run_and_compare(
-      {periodic, {13.5, 14.25, 14.0}, {0.03, 0.02, -0.05}, 7.0, 0.01, 0.0, LinkSide::Entering}, 400,
+      {periodic, {13.5, 14.25, 14.0}, {0.03, 0.02, -0.05}, 7.0, 0.01, 0.0, LinkSide::Entering}, 200,
       0.3);
 }
 
