@@ -17,7 +17,8 @@ void LinkTraffic::start(const ParticleBoundary& boundary) {
   first_.assign(boundary.particle_count() + 1, 0);
   for (std::size_t p = 0; p < boundary.particle_count(); ++p)
     first_[p + 1] = first_[p] + boundary.cuts(p).size();
-  acc_.assign(first_.back(), {0.0, 0.0, 0.0});
+  acc_.resize(first_.back());  // the first accumulate() overwrites it
+  fresh_ = true;
 }
 
 void LinkTraffic::accumulate(const ParticleBoundary& boundary, const FluidSolver& solver, long k) {
@@ -26,8 +27,10 @@ void LinkTraffic::accumulate(const ParticleBoundary& boundary, const FluidSolver
   for (std::ptrdiff_t p = 0; p < n; ++p) {
     const std::size_t at = first_[std::size_t(p)];
     boundary.accumulate_link_forces(solver, std::size_t(p), 1.0 / double(k),
-                                    std::span(acc_).subspan(at, first_[std::size_t(p) + 1] - at));
+                                    std::span(acc_).subspan(at, first_[std::size_t(p) + 1] - at),
+                                    fresh_);
   }
+  fresh_ = false;
 }
 
 void LinkTraffic::publish(const ParticleBoundary& boundary, const proto::Scene& scene,
@@ -44,7 +47,7 @@ void LinkTraffic::publish(const ParticleBoundary& boundary, const proto::Scene& 
       l.triangle = std::uint32_t(cut.triangle);
       l.bary[0] = cut.b1;
       l.bary[1] = cut.b2;
-      for (int a = 0; a < 3; ++a) l.force[a] = acc_[at][a];
+      for (int a = 0; a < 3; ++a) l.force[a] = fresh_ ? 0.0 : acc_[at][a];
       ++at;
     }
   }

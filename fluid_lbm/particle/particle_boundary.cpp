@@ -633,14 +633,15 @@ ParticleLoad ParticleBoundary::load(const FluidSolver& solver, std::size_t p,
 }
 
 void ParticleBoundary::accumulate_link_forces(const FluidSolver& solver, std::size_t p,
-                                              double scale,
-                                              std::span<std::array<double, 3>> acc) const {
+                                              double scale, std::span<std::array<double, 3>> acc,
+                                              bool first) const {
   const double* m = solver.link_momentum().data() + state_[p].offset;
   const std::vector<LinkCut>& cuts = state_[p].cuts;
   for (std::size_t k = 0; k < cuts.size(); ++k) {
     const std::array<double, 3> f = link_force(cuts[k].dir, m[k], scale);
     auto& a = acc[k];
-    for (int d = 0; d < 3; ++d) a[d] += f[std::size_t(d)];
+    // 0 + f, not f: the same sum as accumulating into zeros (a -0 force stays +0).
+    for (int d = 0; d < 3; ++d) a[d] = (first ? 0.0 : a[d]) + f[std::size_t(d)];
   }
 }
 

@@ -124,9 +124,10 @@ class ParticleBoundary {
   void append_links(const FluidSolver& solver, std::size_t p, std::uint32_t particle, double scale,
                     std::vector<coupling::protocol::Link>& out) const;
   /// Adds particle p's link forces of the last step, times `scale`, to `acc` (one per link, in the
-  /// order of cuts(p)): the k steps of one coupling step see the same links.
+  /// order of cuts(p)): the k steps of one coupling step see the same links. `first`: the first of
+  /// the k, whose sum starts from zero (acc's old contents are ignored).
   void accumulate_link_forces(const FluidSolver& solver, std::size_t p, double scale,
-                              std::span<std::array<double, 3>> acc) const;
+                              std::span<std::array<double, 3>> acc, bool first = false) const;
 
   /// With a near-contact model ([contact] enabled, paper 2.5) two surfaces may come closer than a
   /// lattice spacing: the "particles too close" stop is then off (a shared link and shared
