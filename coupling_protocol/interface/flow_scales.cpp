@@ -73,12 +73,51 @@ FlowScales flow_scales(const Case& c) {
   }
   if (face("y_low") == "moving_wall" && face("y_high") == "moving_wall" && s.ny > 0)
     s.shear_rate = (ux("y_high_velocity") - ux("y_low_velocity")) / double(s.ny);
+  {
+    const auto v = value_of(c, "initial");
+    if (v && v->is_string()) s.initial = v->as_string().str;
+    if (const auto u = value_of(c, "initial_velocity"); u && u->is_array())
+      for (std::size_t a = 0; a < 3 && a < u->as_array().size(); ++a)
+        s.initial_velocity[a] = number(u->as_array()[a], "initial_velocity");
+    if (const auto g = value_of(c, "body_force"); g && g->is_array() && !g->as_array().empty())
+      s.body_force_x = number(g->as_array()[0], "body_force");
+  }
   if (face("y_low") == "lees_edwards") {
     s.lees_edwards = true;
     const auto v = value_of(c, "shear_rate");
     s.shear_rate = v ? number(*v, "shear_rate") : 0.0;
   }
   return s;
+}
+
+bool undisturbed_motion(const FlowScales& f, const std::array<double, 3>& x,
+                        std::array<double, 3>& velocity, std::array<double, 3>& spin) {
+  velocity = {0.0, 0.0, 0.0};
+  spin = {0.0, 0.0, 0.0};
+  const double H = double(f.ny), y = x[1];
+  double u = 0.0, dudy = 0.0;  // u_x(y) of the profiles below and its slope
+  if (f.initial == "rest") return true;
+  if (f.initial == "uniform") {
+    velocity = f.initial_velocity;
+    return true;
+  }
+  if (f.initial == "couette") {  // the moving y walls' velocities (fluid_lbm/analytic)
+    const double ul = f.wall_velocity[2][0], uh = f.wall_velocity[3][0];
+    u = ul + (uh - ul) * y / H;
+    dudy = (uh - ul) / H;
+  } else if (f.initial == "shear") {  // Lees-Edwards: zero at the mid-plane
+    u = f.shear_rate * (y - 0.5 * H);
+    dudy = f.shear_rate;
+  } else if (f.initial == "poiseuille") {
+    const double nu = f.viscosity / f.density;
+    u = f.body_force_x * y * (H - y) / (2.0 * nu);
+    dudy = f.body_force_x * (H - 2.0 * y) / (2.0 * nu);
+  } else {
+    return false;
+  }
+  velocity[0] = u;
+  spin[2] = -0.5 * dudy;  // omega_z = -du_x/dy; a free sphere turns at half of it
+  return true;
 }
 
 }  // namespace lbfea::coupling::protocol

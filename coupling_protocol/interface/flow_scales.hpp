@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/interface/region.hpp"
@@ -26,6 +27,11 @@ struct FlowScales {
   bool periodic[3] = {true, true, true};  ///< per axis: periodic faces (else walls at 0 and n)
   /// Per face (2 axis + side): a moving wall's velocity (fluid.<face>_velocity), else zero.
   std::array<std::array<double, 3>, 6> wall_velocity{};
+  /// The fluid's initial state (fluid.initial) as far as the solid needs it: the undisturbed
+  /// velocity a particle placed in it should start with (undisturbed_velocity below).
+  std::string initial = "rest";
+  std::array<double, 3> initial_velocity{0.0, 0.0, 0.0};  ///< fluid.initial_velocity ("uniform")
+  double body_force_x = 0.0;                              ///< fluid.body_force[0] ("poiseuille")
   /// The whole box as a Region (what a single participant owns).
   Region whole_box() const {
     return Region::whole({nx, ny, nz}, {periodic[0], periodic[1], periodic[2]},
@@ -35,5 +41,12 @@ struct FlowScales {
 
 /// InputError when the case has no [fluid] table.
 FlowScales flow_scales(const Case& c);
+
+/// The undisturbed velocity of the fluid's initial state at x (the fluid's initial_field: rest,
+/// uniform, the Couette, Poiseuille and shear profiles in y, node i at i + 1/2) and half its
+/// vorticity (the spin of a torque-free sphere in it). False for a state without one simple
+/// profile (taylor_green): the caller then asks for an explicit velocity.
+bool undisturbed_motion(const FlowScales& f, const std::array<double, 3>& x,
+                        std::array<double, 3>& velocity, std::array<double, 3>& spin);
 
 }  // namespace lbfea::coupling::protocol

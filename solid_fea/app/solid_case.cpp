@@ -13,6 +13,7 @@
 #include "solid_fea/assembly/static_solve.hpp"
 #include "solid_fea/coupled/coupled_case.hpp"
 #include "solid_fea/coupled/participant.hpp"
+#include "solid_fea/coupled/placement.hpp"
 #include "solid_fea/io/surface_writer.hpp"
 #include "solid_fea/mesh/generators.hpp"
 #include "solid_fea/mesh/gmsh.hpp"
@@ -154,6 +155,8 @@ void add_solid_sections(coupling::Schema& schema) {
       .length(3)
       .help("initial angular velocity");
 
+  add_placement_sections(schema);
+
   auto& l = schema.section("solid.load", "prescribed loads of a standalone run").optional();
   l.real("pressure").def(0.0).help("uniform internal pressure on every surface (> 0 inflates)");
   l.reals("history_times")
@@ -239,10 +242,31 @@ void check_solid_case(const Case& c) {
             for (const auto& [n, t] : names) k += (k.empty() ? "" : ", ") + n;
             return k;
           }());
+  for (const auto& p : c.tables("solid.population")) {
+    const auto t = names.find(p.string("type"));
+    if (t == names.end()) p.fail("type", "names no [[solid.type]]");
+    if (kind_of(*t->second) == TypeKind::Oscillator || shape_of(*t->second) == Shape::Plate)
+      p.fail("type", "is an open plate; a population needs a closed particle type");
+    if (p.given("count") == p.given("volume_fraction") ||
+        (p.integer("count") == 0 && p.real("volume_fraction") == 0.0))
+      p.fail("count", "and solid.population.volume_fraction: give exactly one of them, > 0");
+    if (!coupling::protocol::is_coupled_case(c))
+      p.fail("type",
+             "is packed into the fluid's box: a population needs a coupled case (with "
+             "[fluid])");
+  }
+  for (const auto& t : types)
+    if (kind_of(t) == TypeKind::Oscillator && has_populations(c))
+      t.fail("kind",
+             "is an oscillator, whose plate spans the box: it cannot share a case with a "
+             "[[solid.population]]");
+  const std::size_t n_explicit = explicit_particles(c).size();  // reads and checks the CSV
   const Analysis analysis = analysis_of(s);
   const Study verify = study_of(s);
-  if (analysis == Analysis::Transient && c.tables("solid.particle").empty())
-    s.fail("analysis", "is transient but the case has no [[solid.particle]]; add one");
+  if (analysis == Analysis::Transient && n_explicit == 0 && !has_populations(c))
+    s.fail("analysis",
+           "is transient but the case has no particle; add a [[solid.particle]], "
+           "solid.particles_csv or a [[solid.population]]");
   if (const CaseTable* l = load_table(c)) {
     const auto &ts = l->reals("history_times"), &vs = l->reals("history_values");
     if (ts.size() != vs.size())
@@ -643,16 +667,10 @@ coupling::RunResult run_transient(coupling::RunContext& ctx,
     res.metrics["types"][d.name] = j;
   }
   std::vector<double> masses;  // per particle, for the momentum scales below
-  for (const auto& pt : ctx.c.tables("solid.particle")) {
-    auto v3 = [&](const char* k) {
-      const auto& a = pt.reals(k);
-      return Vec3(a[0], a[1], a[2]);
-    };
-    const int id = ids.at(pt.string("type"));
-    sys.add_particle(id, {v3("position"), v3("rotation"), v3("velocity"), v3("angular_velocity")});
+  for (const auto& pt : explicit_particles(ctx.c)) {
+    sys.add_particle(ids.at(pt.type), pt.init);
     for (const auto& d : types)
-      if (d.name == pt.string("type"))
-        masses.push_back(d.fe ? d.fe->frame_fit().total : d.rigid->mass);
+      if (d.name == pt.type) masses.push_back(d.fe ? d.fe->frame_fit().total : d.rigid->mass);
   }
   // Start values of what a free particle keeps: a load with no net force and torque (a pressure
   // on a closed surface, a self-equilibrated set of nodal forces) leaves linear momentum,

@@ -425,6 +425,7 @@ coupling::RunResult SolidParticipant::report() {
                              std::to_string(cfg_.tolerance) + ")");
   }
   m["near_contact"] = contact_.report();
+  if (!scene_.packing.is_null()) m["packing"] = scene_.packing;
   m["average_window"] = {cadence_.average_from, step_};
   if (flow_.shear_rate != 0.0 && scene_.size() > 0) {
     const auto series = bulk_stress_series(diagnostics_.rows(), flow_);

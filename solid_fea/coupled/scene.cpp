@@ -8,6 +8,7 @@
 #include <string>
 
 #include "coupling_protocol/endpoint/participant.hpp"
+#include "solid_fea/coupled/placement.hpp"
 #include "solid_fea/mesh/generators.hpp"
 #include "solid_fea/particle/body_frame.hpp"
 #include "solid_fea/particle/surface_diagnostics.hpp"
@@ -103,7 +104,7 @@ CoupledScene build_scene(const Case& c, const proto::CouplingConfig& cfg,
   const double Ca = s.real("capillary_number");
   int threads = static_cast<int>(s.integer("threads"));
   if (threads == 0) threads = omp_get_max_threads();
-  CoupledScene scene{{}, ParticleSystem(threads, double(cfg.substeps)), {}, {}};
+  CoupledScene scene{{}, ParticleSystem(threads, double(cfg.substeps)), {}, {}, {}};
   std::map<std::string, int> ids;
   for (const auto& t : c.tables("solid.type")) {
     scene.types.push_back(build_type(t, s, c.path().parent_path(),
@@ -114,16 +115,14 @@ CoupledScene build_scene(const Case& c, const proto::CouplingConfig& cfg,
              "): " + describe(d.quality));
     ids[d.name] = d.fe ? scene.system.add_type(d.fe) : scene.system.add_type(*d.rigid);
   }
-  for (const auto& pt : c.tables("solid.particle")) {
-    auto v3 = [&](const char* key) {
-      const auto& a = pt.reals(key);
-      return Vec3(a[0], a[1], a[2]);
-    };
-    if (!owned.owns({pt.reals("position")[0], pt.reals("position")[1], pt.reals("position")[2]}))
-      continue;
-    const int type = ids.at(pt.string("type"));
-    scene.system.add_particle(
-        type, {v3("position"), v3("rotation"), v3("velocity"), v3("angular_velocity")});
+  const proto::Region whole = proto::Region::whole(owned.box, owned.periodic, owned.sheared);
+  const ScenePlacement placed = place_particles(c, whole);
+  if (!placed.summary.empty()) log.info(placed.summary);
+  scene.packing = placed.packing;
+  for (const auto& pt : placed.particles) {
+    if (!owned.owns({pt.init.position.x(), pt.init.position.y(), pt.init.position.z()})) continue;
+    const int type = ids.at(pt.type);
+    scene.system.add_particle(type, pt.init);
     scene.bodies.push_back(body_of(scene.types[std::size_t(type)], type));
   }
   scene.table = proto::scene_settings(cfg);
@@ -131,57 +130,77 @@ CoupledScene build_scene(const Case& c, const proto::CouplingConfig& cfg,
   return scene;
 }
 
+namespace {
+
+/// Why a particle of body half-extents `half` at x, rotation vector th, does not fit the box: the
+/// key ("type" or "position") and a message to follow "key = value"; an empty key when it fits.
+std::pair<std::string, std::string> misplacement(const Vec3& half, const Vec3& x, const Vec3& th,
+                                                 const proto::Region& box) {
+  const long n[3] = {box.box[0], box.box[1], box.box[2]};
+  static const char* axis[3] = {"x", "y", "z"};
+  // The box around the rotated body box: along world axis a, sum_b |R_ab| h_b.
+  const Vec3 extent = rotation_from_vector(th).cwiseAbs() * half;
+  // Lees-Edwards faces are placed like walls (their images are not implemented yet, so a
+  // particle keeps a spacing from them), and named as what they are.
+  // Walls first (the channel a particle must fit), then the periodic extents.
+  for (int pass = 0; pass < 2; ++pass)
+    for (int a = 0; a < 3; ++a) {
+      if (n[a] <= 0 || box.periodic[std::size_t(a)] != (pass == 1)) continue;
+      const double r = extent[a];
+      char buf[400];
+      if (box.periodic[std::size_t(a)] && 2.0 * r >= double(n[a])) {
+        std::snprintf(buf, sizeof buf,
+                      "places a particle of half-extent %g along %s in a periodic extent of %ld: "
+                      "it would overlap its own image; use a smaller particle or a larger box",
+                      r, axis[a], n[a]);
+        return {"type", buf};
+      }
+      // Walls at 0 and n (halfway bounce-back, node i at i + 1/2): a surface needs more than one
+      // spacing of fluid before the wall (its links must end on fluid nodes).
+      const char* walls = box.sheared[std::size_t(a)] ? "Lees-Edwards faces" : "walls";
+      if (!box.periodic[std::size_t(a)] && (x[a] - r < 1.0 || x[a] + r > double(n[a]) - 1.0)) {
+        const double from = 1.0 + r, to = double(n[a]) - 1.0 - r;
+        if (from > to)
+          std::snprintf(
+              buf, sizeof buf,
+              "puts a particle of half-extent %g along %s between the %s at 0 and %ld: it is "
+              "larger than the channel (its extent and a lattice spacing on each side need %g); "
+              "use a smaller particle, turn it (rotation) or widen the box",
+              r, axis[a], walls, n[a], 2.0 * r + 2.0);
+        else
+          std::snprintf(
+              buf, sizeof buf,
+              "puts a particle of half-extent %g along %s at %s = %g, within one lattice spacing "
+              "of (or through) the %s at 0 and %ld; a particle must fit between them with a "
+              "spacing to spare: %s between %g and %g",
+              r, axis[a], axis[a], x[a], walls, n[a], axis[a], from, to);
+        return {"position", buf};
+      }
+    }
+  return {};
+}
+
+}  // namespace
+
 void check_placement(const Case& c, const proto::Region& box) {
   std::map<std::string, Vec3> half;
   for (const auto& t : c.tables("solid.type")) half[t.string("name")] = body_half_extents(t);
-  const long n[3] = {box.box[0], box.box[1], box.box[2]};
-  static const char* axis[3] = {"x", "y", "z"};
-  for (const auto& pt : c.tables("solid.particle")) {
-    const auto it = half.find(pt.string("type"));
+  const auto& entries = c.tables("solid.particle");
+  const std::vector<PlacedParticle> all = explicit_particles(c);
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    const PlacedParticle& p = all[k];
+    const auto it = half.find(p.type);
     if (it == half.end() || it->second.isZero()) continue;
-    const auto& x = pt.reals("position");
-    const auto& th = pt.reals("rotation");
-    // The box around the rotated body box: along world axis a, sum_b |R_ab| h_b.
-    const Vec3 extent = rotation_from_vector(Vec3(th[0], th[1], th[2])).cwiseAbs() * it->second;
-    // Lees-Edwards faces are placed like walls (their images are not implemented yet, so a
-    // particle keeps a spacing from them), and named as what they are.
-    // Walls first (the channel a particle must fit), then the periodic extents.
-    for (int pass = 0; pass < 2; ++pass)
-      for (int a = 0; a < 3; ++a) {
-        if (n[a] <= 0 || box.periodic[std::size_t(a)] != (pass == 1)) continue;
-        const double r = extent[a];
-        char buf[400];
-        if (box.periodic[std::size_t(a)] && 2.0 * r >= double(n[a])) {
-          std::snprintf(buf, sizeof buf,
-                        "places a particle of half-extent %g along %s in a periodic extent of %ld: "
-                        "it would overlap its own image; use a smaller particle or a larger box",
-                        r, axis[a], n[a]);
-          pt.fail("type", buf);
-        }
-        // Walls at 0 and n (halfway bounce-back, node i at i + 1/2): a surface needs more than one
-        // spacing of fluid before the wall (its links must end on fluid nodes).
-        const char* walls = box.sheared[std::size_t(a)] ? "Lees-Edwards faces" : "walls";
-        if (!box.periodic[std::size_t(a)] &&
-            (x[std::size_t(a)] - r < 1.0 || x[std::size_t(a)] + r > double(n[a]) - 1.0)) {
-          const double from = 1.0 + r, to = double(n[a]) - 1.0 - r;
-          if (from > to)
-            std::snprintf(
-                buf, sizeof buf,
-                "puts a particle of half-extent %g along %s between the %s at 0 and %ld: it is "
-                "larger than the channel (its extent and a lattice spacing on each side need %g); "
-                "use a smaller particle, turn it (rotation) or widen the box",
-                r, axis[a], walls, n[a], 2.0 * r + 2.0);
-          else
-            std::snprintf(
-                buf, sizeof buf,
-                "puts a particle of half-extent %g along %s at %s = %g, within one lattice spacing "
-                "of (or through) the %s at 0 and %ld; a particle must fit between them with a "
-                "spacing to spare: %s between %g and %g",
-                r, axis[a], axis[a], x[std::size_t(a)], walls, n[a], axis[a], from, to);
-          pt.fail("position", buf);
-        }
-      }
+    const auto [key, why] = misplacement(it->second, p.init.position, p.init.rotation, box);
+    if (key.empty()) continue;
+    if (k < entries.size()) entries[k].fail(key, why);
+    char at[160];
+    std::snprintf(at, sizeof at, "%s = [%g, %g, %g]", key == "type" ? "type" : "x, y, z",
+                  p.init.position.x(), p.init.position.y(), p.init.position.z());
+    throw coupling::InputError(p.source + ": " + (key == "type" ? "type " + p.type : at) + " " +
+                               why);
   }
+  if (has_populations(c)) place_particles(c, box);  // packs; InputError when it cannot
 }
 
 }  // namespace lbfea::solid

@@ -1,6 +1,7 @@
 // The coupled solid's scene: the particle types of [[solid.type]] and the particles placed by
-// [[solid.particle]], as the solid steps them (a ParticleSystem) and as the fluid learns them (the
-// protocol's particle table, proto::Scene). This is where random packing of populations will go.
+// [[solid.particle]], solid.particles_csv and the packed [[solid.population]]s (placement.hpp), as
+// the solid steps them (a ParticleSystem) and as the fluid learns them (the protocol's particle
+// table, proto::Scene).
 //
 // Per particle the scene keeps what the coupling needs beyond the ParticleSystem (Body): how the
 // fluid treats it (a shell is a membrane with fluid on both sides, a tetrahedral or rigid particle
@@ -13,6 +14,8 @@
 
 #include <cstdint>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/endpoint/coupling_section.hpp"
@@ -37,6 +40,7 @@ struct CoupledScene {
   ParticleSystem system;
   std::vector<Body> bodies;
   coupling::protocol::Scene table;  ///< what the handshake announces
+  nlohmann::json packing;           ///< the populations' packing report (null without one)
 
   long size() const { return system.size(); }
   /// Mass of particle p (FE: the lumped total; rigid: the body's).
@@ -58,9 +62,10 @@ double shell_modulus_for_capillary_number(const coupling::CaseTable& type, doubl
 /// Mean distance of the nodes from c.
 double mean_radius(const Eigen::Matrix3Xd& x, const Vec3& c);
 
-/// Validation of the placement from the case alone (before anything runs): every particle's
-/// bounding sphere must lie inside the box, more than one lattice spacing from each wall, and fit
-/// a periodic box (smaller than it). InputError naming the particle, its key and what fits.
+/// Validation of the placement from the case alone (before anything runs): every explicit
+/// particle's ([[solid.particle]], CSV row) bounding box must lie inside the box, more than one
+/// lattice spacing from each wall, and fit a periodic box (smaller than it); populations must pack
+/// (placement.hpp, which runs the packing). InputError naming the particle, its key and what fits.
 void check_placement(const coupling::Case& c, const coupling::protocol::Region& box);
 
 }  // namespace lbfea::solid
