@@ -8,7 +8,6 @@
 #include <map>
 #include <sstream>
 
-#include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/endpoint/participant.hpp"
 #include "coupling_protocol/interface/flow_scales.hpp"
 #include "solid_fea/app/solid_case.hpp"
@@ -56,10 +55,14 @@ void add_placement_sections(coupling::Schema& schema) {
           "its vorticity as spin; rest = still");
   auto& k =
       schema.section("solid.packing", "how populations are packed (docs/packing.md)").optional();
-  k.real("min_gap").def(1.0).greater_than(0.0).help(
-      "clear gap required between particle surfaces (convex hulls), lattice units; 1: without "
-      "[contact] the fluid between surfaces closer than one spacing loses its nodes; below 1 only "
-      "with [contact] enabled");
+  k.real("min_gap")
+      .def(1.5)
+      .greater_than(std::sqrt(2.0),
+                    "a D3Q19 link is up to sqrt 2 long: two surfaces closer than that may cut "
+                    "the same link, which the fluid refuses at once, with [contact] too")
+      .help(
+          "clear gap required between particle surfaces (their convex hulls), lattice units; "
+          "above sqrt 2 so that no lattice link crosses two surfaces (the fluid refuses that)");
   k.integer("max_sweeps").def(20000).at_least(1).help("most Monte-Carlo sweeps");
   k.integer("stall_sweeps")
       .def(400)
@@ -205,11 +208,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   if (pops.empty()) return out;
   const CaseTable& solid = c.table("solid");
   const CaseTable* settings = c.has("solid.packing") ? &c.table("solid.packing") : nullptr;
-  const double min_gap = settings ? settings->real("min_gap") : 1.0;
-  if (min_gap < 1.0 && !coupling::contact::read_contact(c).enabled)
-    settings->fail("min_gap",
-                   "is below one lattice spacing, which needs the near-contact model: enable "
-                   "[contact] or set min_gap >= 1");
+  const double min_gap = settings ? settings->real("min_gap") : 1.5;
   packing::Problem prob;
   prob.min_gap = min_gap;
   if (settings) {
@@ -302,7 +301,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
                         fmt("%.3f", (requested + fixed_volume) / box_volume) +
                         "; what fits is about " + std::to_string(long(std::floor(s3 * total))) +
                         " particles of full size (that fraction): lower the count or the "
-                        "volume fraction, widen the box, or lower min_gap (with [contact])");
+                        "volume fraction, widen the box, or lower min_gap (above sqrt 2)");
   }
   // Motion of the populations' particles, and the scene's list.
   const proto::FlowScales flow = proto::flow_scales(c);

@@ -7,10 +7,11 @@
 //                        seed, velocity = "flow" (the fluid's undisturbed initial velocity at the
 //                        centre and half its vorticity as spin, flow_scales.hpp) or "rest".
 //                        Positions uniformly random, orientations uniform on SO(3), then packed.
-//  [solid.packing]       min_gap (required clear gap between hulls, lattice units; default 1:
-//                        without the near-contact model the fluid between two surfaces closer
-//                        than one spacing has no node left; below 1 only with [contact] enabled),
-//                        max_sweeps, stall_sweeps.
+//  [solid.packing]       min_gap (required clear gap between the surfaces' convex hulls, lattice
+//                        units; default 1.5, at least sqrt 2: a D3Q19 link is up to sqrt 2 long,
+//                        and two surfaces closer than that may cut the same link, which the fluid
+//                        refuses at step 0 with or without [contact]; measured: a packing at gap
+//                        1.005 stopped the fluid at once), max_sweeps, stall_sweeps.
 //  solid.particles_csv   header type,x,y,z,rx,ry,rz[,vx,vy,vz], one particle a row, a path relative
 //                        to the case file; rx, ry, rz the rotation vector of the body axes (rad),
 //                        as [[solid.particle]] rotation; '#' lines and blank lines skipped.

@@ -36,9 +36,9 @@ Eigen::Matrix3Xd placed_nodes(const Shape& s, const Placement& p) {
 namespace {
 
 using clock_type = std::chrono::steady_clock;
-constexpr double kMargin = 1e-9;
-constexpr double kLead =
-    0.01;  // see Packer::grow  // certified gaps keep this to spare (round-off of the poses)
+constexpr double kMargin = 1e-9;  // certified gaps keep this to spare (round-off of the poses)
+constexpr double kLead = 0.01;    // how far a particle may grow ahead of the smallest (grow())
+constexpr double kRate = 0.001;   // most growth of a particle's scale in one sweep (grow())
 
 /// A random unit quaternion, uniform on S^3 (so its rotation is uniform on SO(3)): a point drawn
 /// uniformly from the cube [-1, 1]^4, kept when inside the unit ball, projected to the sphere.
@@ -130,7 +130,7 @@ class Packer {
   void insert(long i);
   void erase(long i);
   // Steps.
-  bool insert_all(double scale);
+  bool insert_all(double scale, long attempt);
   void sweep();
   /// Grows each particle in turn to what its neighbours and the walls certify; true when all are
   /// at full size.
@@ -256,10 +256,14 @@ std::uint64_t Packer::key(long i, long j, const Vec3& shift) const {
   return ((std::uint64_t(i) * std::uint64_t(bodies_.size()) + std::uint64_t(j)) << 12) | code;
 }
 
-/// The cached axis of pair (i, j + shift), stored from the lower index to the higher.
+/// The cached axis of pair (i, j + shift), stored from the lower index to the higher; zero (no
+/// axis yet: the line of centres is tried) for a new pair. Explicitly zero: Eigen's default
+/// constructor leaves a vector uninitialised, and a start axis from garbage would make the packing
+/// depend on the heap.
 Vec3& Packer::axis_of(long i, long j, const Vec3& shift, bool& flipped) {
   flipped = i > j;
-  return flipped ? axes_[key(j, i, -shift)] : axes_[key(i, j, shift)];
+  const std::uint64_t k = flipped ? key(j, i, -shift) : key(i, j, shift);
+  return axes_.try_emplace(k, Vec3::Zero()).first->second;
 }
 
 bool Packer::clear(long i, const Body& trial) {
@@ -280,7 +284,7 @@ bool Packer::clear(long i, const Body& trial) {
   return ok;
 }
 
-bool Packer::insert_all(double scale) {
+bool Packer::insert_all(double scale, long attempt) {
   start_scale_ = scale;
   bodies_.clear();
   axes_.clear();
@@ -303,7 +307,8 @@ bool Packer::insert_all(double scale) {
   for (long i = 0; i < n_fixed; ++i) insert(i);
   long i = n_fixed;
   for (const Population& pop : p_.populations) {
-    std::mt19937_64 g(pop.seed);
+    std::mt19937_64 g(attempt == 0 ? pop.seed
+                                   : splitmix(pop.seed ^ splitmix(std::uint64_t(attempt))));
     for (long k = 0; k < pop.count; ++k, ++i) {
       Body trial;
       trial.shape = pop.shape;
@@ -396,15 +401,18 @@ bool Packer::grow() {
       }
       s_max = std::min(s_max, s_pair);
     });
-    if (s_max >= 1.0)
+    // Half way to what is certified, at most kRate a sweep: slow growth leaves the moves time to
+    // rearrange the particles (fast growth jams them early, as in Lubachevsky-Stillinger).
+    double target = a.scale;
+    if (s_max >= cap)
+      target = cap;
+    else if (s_max > a.scale)
+      target = a.scale + 0.5 * (s_max - a.scale);
+    a.scale = std::min(target, a.scale + kRate);
+    if (a.scale >= 1.0 && s_max >= 1.0)
       a.scale = 1.0;
-    else {
-      if (s_max >= cap)
-        a.scale = cap;
-      else if (s_max > a.scale)
-        a.scale += 0.5 * (s_max - a.scale);
+    else
       all = false;
-    }
   }
   return all;
 }
@@ -423,7 +431,8 @@ Result Packer::run() {
   for (const Population& pop : p_.populations) seed = splitmix(seed ^ pop.seed);
   mc_.seed(seed);
   double s0 = 0.5;
-  while (!insert_all(s0)) {
+  long attempt = 0;
+  while (!insert_all(s0, 0)) {
     s0 *= 0.7;
     if (s0 < 0.01) {
       r.why = "could not insert the particles even at 1 % of their size";
@@ -431,7 +440,13 @@ Result Packer::run() {
       return r;
     }
   }
-  double best = volume_reached();
+  auto smallest = [&] {
+    double m = 1.0;
+    for (const Body& b : bodies_)
+      if (!b.fixed) m = std::min(m, b.scale);
+    return m;
+  };
+  double best = smallest();
   long best_at = 0;
   long sweep_no = 0;
   for (; sweep_no < p_.max_sweeps; ++sweep_no) {
@@ -439,17 +454,26 @@ Result Packer::run() {
       r.done = true;
       break;
     }
-    const double v = volume_reached();
-    if (v > best * (1.0 + 1e-5)) {
-      best = v;
+    const double m = smallest();
+    if (m > best * (1.0 + 1e-4)) {
+      best = m;
       best_at = sweep_no;
     } else if (sweep_no - best_at > p_.stall_sweeps) {
-      r.why = "the scale stopped growing";
-      break;
+      // Jammed: a cage of grown neighbours holds the smallest particle. Start again from a new
+      // random insertion (its seeds derived from the populations' and the attempt's number).
+      if (++attempt > p_.max_restarts) {
+        r.why = "the particles jammed " + std::to_string(attempt) + " times";
+        break;
+      }
+      r.restarts = attempt;
+      if (!insert_all(s0, attempt)) break;
+      best = smallest();
+      best_at = sweep_no;
     }
     sweep();
   }
   if (!r.done && r.why.empty()) r.why = "max_sweeps reached";
+  if (!r.done && r.why.empty()) r.why = "the insertion failed";
   r.scale = 1.0;
   double full = 0.0;
   for (const Body& b : bodies_)
@@ -471,7 +495,12 @@ Result Packer::run() {
 Result pack(const Problem& problem) {
   long n = 0;
   for (const Population& p : problem.populations) n += p.count;
-  if (n == 0) return {true, {}, 1.0, 1.0, 0, 0.0, 0.0, {}};
+  if (n == 0) {
+    Result r;
+    r.done = true;
+    r.scale = r.volume_reached = 1.0;
+    return r;
+  }
   return Packer(problem).run();
 }
 

@@ -23,8 +23,15 @@
 // are fixed obstacles at full size. A red cell's hull fills its dimples, so the true surface gap is
 // at least the hull gap; the result's gaps are then measured exactly on the triangle meshes
 // (mesh_gap.hpp), independently of the hull test.
-// Limits: it stops when the scale has not grown by 1e-4 in `stall_sweeps` sweeps, or after
-// max_sweeps, and reports the scale reached (the populations then fill s^3 of the request). The
+//     A particle grows at most 0.001 a sweep and at most 0.01 ahead of the smallest: slow, even
+//     growth leaves the moves time to rearrange (fast growth cages small particles between grown
+//     ones, tried).
+//  4. Jams: when the smallest particle has not grown by 1e-4 (relative) in stall_sweeps sweeps,
+//     the packing starts again from a fresh insertion (seeds derived from the populations' and the
+//     attempt's number); small boxes jam this way depending on the seed (shrinking every particle
+//     by 5 to 30 % and growing again re-forms the same jam: tried).
+// Limits: it gives up after max_restarts + 1 jams or max_sweeps (all attempts together), and
+// reports the smallest scale and the volume reached (the sum of s^3 V over the request's). The
 // hull test makes face-to-face stacks of red cells (rouleaux) look closer than they are, so the
 // reachable fraction of red cells is lower than that of their true shapes (docs/packing.md).
 //
@@ -86,6 +93,7 @@ struct Problem {
   double min_gap = 1.0;  ///< required clear gap between hulls (lattice units)
   long max_sweeps = 20000;
   long stall_sweeps = 400;
+  long max_restarts = 4;  ///< fresh insertions after a jam before giving up
 };
 
 struct Result {
@@ -95,6 +103,7 @@ struct Result {
   double scale = 0.0;           ///< the smallest particle's scale (1 when done)
   double volume_reached = 0.0;  ///< sum of s^3 V over sum of V: the share of the request placed
   long sweeps = 0;
+  long restarts = 0;        ///< fresh insertions after jams
   double acceptance = 0.0;  ///< fraction of moves kept
   double seconds = 0.0;     ///< wall time
   std::string why;          ///< when not done: what stopped it

@@ -5,6 +5,9 @@ lbfea_add_test(solid_unit_tests
           test_surface_diagnostics.cpp test_coupled_rooms.cpp test_contact_loads.cpp test_bulk_stress.cpp
           test_growth_guard.cpp
   LIBS lbfea::solid LABELS unit TIMEOUT 120)
+lbfea_add_test(solid_packing_tests
+  SOURCES test_packing.cpp
+  LIBS lbfea::solid LABELS unit TIMEOUT 300)
 lbfea_add_test(solid_validation_tests
   SOURCES test_validation.cpp
   LIBS lbfea::solid LABELS validation TIMEOUT 300)
