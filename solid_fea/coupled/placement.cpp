@@ -63,6 +63,12 @@ void add_placement_sections(coupling::Schema& schema) {
       .help(
           "clear gap required between particle surfaces (their convex hulls), lattice units; "
           "above sqrt 2 so that no lattice link crosses two surfaces (the fluid refuses that)");
+  k.real("wall_gap")
+      .def(1.5)
+      .at_least(1.0, "the placement check needs a lattice spacing of fluid before a wall")
+      .help(
+          "clear gap required between a surface and a wall or Lees-Edwards face, lattice units "
+          "(at least the placement check's 1; 1.5 leaves room for the first steps' motion)");
   k.integer("max_sweeps").def(20000).at_least(1).help("most Monte-Carlo sweeps");
   k.integer("stall_sweeps")
       .def(400)
@@ -221,7 +227,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
     prob.box.periodic[std::size_t(a)] =
         region.periodic[std::size_t(a)] && !region.sheared[std::size_t(a)];
   }
-  prob.box.wall_clearance = 1.0;  // check_placement's one lattice spacing
+  prob.box.wall_clearance = settings ? settings->real("wall_gap") : 1.5;
   // Shapes of every type in use.
   std::map<std::string, int> shape_id;
   auto shape_for = [&](const std::string& name) {
@@ -352,6 +358,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
            fmt("%g", reach)},
       {"closest_pair", {g.pair_a, g.pair_b}},
       {"min_wall_gap", std::isfinite(g.wall) ? json(g.wall) : json(nullptr)},
+      {"wall_gap_required", prob.box.wall_clearance},
       {"nested", g.nested},
       {"sweeps", r.sweeps},
       {"acceptance", r.acceptance},

@@ -11,13 +11,16 @@
 //                        units; default 1.5, at least sqrt 2: a D3Q19 link is up to sqrt 2 long,
 //                        and two surfaces closer than that may cut the same link, which the fluid
 //                        refuses at step 0 with or without [contact]; measured: a packing at gap
-//                        1.005 stopped the fluid at once), max_sweeps, stall_sweeps.
+//                        1.005 stopped the fluid at once), wall_gap (default 1.5, at least the
+//                        placement check's 1: measured, a cell packed 1.006 from a Lees-Edwards
+//                        face reached 0.993 in 18 steps of shear, which stops the fluid),
+//                        max_sweeps, stall_sweeps.
 //  solid.particles_csv   header type,x,y,z,rx,ry,rz[,vx,vy,vz], one particle a row, a path relative
 //                        to the case file; rx, ry, rz the rotation vector of the body axes (rad),
 //                        as [[solid.particle]] rotation; '#' lines and blank lines skipped.
 // Walls: the non-periodic faces, Lees-Edwards y faces among them (particle images across them do
-// not exist yet): every surface stays more than one lattice spacing from them, as check_placement
-// demands of explicit particles. The scene's particle order: [[solid.particle]], CSV rows,
+// not exist yet): every surface stays wall_gap from them (check_placement demands one lattice
+// spacing of explicit particles). The scene's particle order: [[solid.particle]], CSV rows,
 // populations in case order. A request that cannot be met is an InputError (exit 2) naming the
 // key and what fits.
 #pragma once
