@@ -205,7 +205,6 @@ double history_factor(const CaseTable* load, double t) {
 
 void check_solid_case(const Case& c) {
   const CaseTable& s = c.table("solid");
-  if (coupling::protocol::is_coupled_case(c)) check_coupled_case(c);
   const auto& types = c.tables("solid.type");
   if (types.empty())
     s.fail("analysis",
@@ -247,8 +246,7 @@ void check_solid_case(const Case& c) {
     if (t == names.end()) p.fail("type", "names no [[solid.type]]");
     if (kind_of(*t->second) == TypeKind::Oscillator || shape_of(*t->second) == Shape::Plate)
       p.fail("type", "is an open plate; a population needs a closed particle type");
-    if (p.given("count") == p.given("volume_fraction") ||
-        (p.integer("count") == 0 && p.real("volume_fraction") == 0.0))
+    if ((p.integer("count") > 0) == (p.real("volume_fraction") > 0.0))
       p.fail("count", "and solid.population.volume_fraction: give exactly one of them, > 0");
     if (!coupling::protocol::is_coupled_case(c))
       p.fail("type",
@@ -291,6 +289,8 @@ void check_solid_case(const Case& c) {
     s.fail("verify", "needs a load: set solid.load.pressure");
   if (analysis == Analysis::Static && kind_of(first) == TypeKind::Rigid)
     s.fail("analysis", "static needs an elastic type");
+  // Last: the placement check packs the populations, which needs valid types.
+  if (coupling::protocol::is_coupled_case(c)) check_coupled_case(c);
 }
 
 namespace {

@@ -253,7 +253,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
     const packing::Shape& sh = prob.shapes[std::size_t(sid)];
     long count = long(pt.integer("count"));
     const double phi = pt.real("volume_fraction");
-    if (pt.given("volume_fraction")) {
+    if (phi > 0.0) {
       count = std::lround(phi * box_volume / sh.volume);
       if (count < 1)
         pt.fail("volume_fraction", "is less than one " + sh.name + " (meshed volume " +
@@ -289,7 +289,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   double fixed_volume = 0.0;
   for (const auto& f : prob.fixed) fixed_volume += prob.shapes[std::size_t(f.shape)].volume;
   const CaseTable& first = pops.front();
-  const std::string key = first.given("volume_fraction") ? "volume_fraction" : "count";
+  const std::string key = first.real("volume_fraction") > 0.0 ? "volume_fraction" : "count";
   if (requested + fixed_volume >= box_volume)
     first.fail(key, "asks for particles of more volume (" + fmt("%.6g", requested + fixed_volume) +
                         ") than the box holds (" + fmt("%.6g", box_volume) + ")");

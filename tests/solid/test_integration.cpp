@@ -242,3 +242,28 @@ TEST(SolidCases, UnstableNewmarkIsDiagnosed) {
   EXPECT_EQ(summary(dir / "out")["status"], "unstable");
   fs::remove_all(dir);
 }
+
+// Guards the packing's refusals through the executable (issue 15): the suspension case asking for
+// 40 cells (1.17 of the box volume) and a particles_csv row that is not a number both exit 2
+// before anything runs, naming the key and what fits, or the file and line.
+TEST(SolidCases, ImpossiblePackingAndBadCsvRowExitTwo) {
+  fs::path dir = fresh_dir("packing");
+  std::string err;
+  const std::string c = (kSource / "cases/suspension_packing.toml").string();
+  EXPECT_EQ(run(c + " --check --set solid.population.count=40 --set "
+                    "solid.population.volume_fraction=0",
+                &err),
+            2);
+  EXPECT_NE(err.find("than the box holds"), std::string::npos) << err;
+  EXPECT_EQ(run(c + " --check --set solid.population.volume_fraction=0.6", &err), 2);
+  EXPECT_NE(err.find("what fits is about"), std::string::npos) << err;
+  write(dir / "cells.csv", "type,x,y,z,rx,ry,rz\nrbc,20,24,18,0,0,0\nrbc,40,2q,18,0,0,0\n");
+  std::ifstream in(c);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  text.replace(text.find("[[solid.population]]"), std::string::npos, "");
+  text.replace(text.find("[solid]\n"), 8, "[solid]\nparticles_csv = \"cells.csv\"\n");
+  write(dir / "csv.toml", text);
+  EXPECT_EQ(run((dir / "csv.toml").string() + " --check", &err), 2);
+  EXPECT_NE(err.find("cells.csv:3: y = \"2q\""), std::string::npos) << err;
+  fs::remove_all(dir);
+}
