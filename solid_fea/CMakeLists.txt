@@ -1,7 +1,7 @@
 # lbfea::solid — the linear finite-element particle solver (paper sections 2.2 and 2.4):
 # meshes, shell and tetrahedral elements, CHOLMOD-factorised Newmark integration in a body-fixed
 # frame per particle, standalone loads and verification studies; executable lbfea-solid and the
-# benchmark bench-fea (driven by scripts/bench-fea).
+# benchmarks bench-fea (driven by scripts/bench-fea) and bench-packing (docs/packing.md).
 file(GLOB_RECURSE LBFEA_SOLID_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/mesh/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/element/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/assembly/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/modal/*.cpp
@@ -21,6 +21,9 @@ target_link_libraries(lbfea_solid
 
 add_executable(lbfea-solid main.cpp)
 target_link_libraries(lbfea-solid PRIVATE lbfea::solid)
+
+add_executable(bench-packing bench/bench_packing.cpp)
+target_link_libraries(bench-packing PRIVATE lbfea::solid)
 
 add_executable(bench-fea bench/bench_fea.cpp)
 target_link_libraries(bench-fea PRIVATE lbfea::solid)

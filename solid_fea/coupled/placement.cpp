@@ -361,16 +361,18 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
       {"wall_gap_required", prob.box.wall_clearance},
       {"nested", g.nested},
       {"sweeps", r.sweeps},
+      {"restarts", r.restarts},
       {"acceptance", r.acceptance},
       {"seconds", r.seconds},
       {"walls", {!prob.box.periodic[0], !prob.box.periodic[1], !prob.box.periodic[2]}}};
   char line[400];
-  std::snprintf(line, sizeof line,
-                "packing: %ld particles in %gx%gx%g, volume fraction %.4f (requested %.4f), min "
-                "surface gap %.4g (required %g), min wall gap %.4g, %ld sweeps, %.2f s",
-                long(all.size()), prob.box.size[0], prob.box.size[1], prob.box.size[2], phi,
-                (requested + fixed_volume) / box_volume, g.surface, min_gap, g.wall, r.sweeps,
-                r.seconds);
+  std::snprintf(
+      line, sizeof line,
+      "packing: %ld particles in %gx%gx%g, volume fraction %.4f (requested %.4f), min "
+      "surface gap %.4g (required %g), min wall gap %.4g, %ld sweeps (%ld restarts), %.2f s",
+      long(all.size()), prob.box.size[0], prob.box.size[1], prob.box.size[2], phi,
+      (requested + fixed_volume) / box_volume, g.surface, min_gap, g.wall, r.sweeps, r.restarts,
+      r.seconds);
   out.summary = line;
   return out;
 }
