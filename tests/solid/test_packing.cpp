@@ -4,7 +4,7 @@
 // geometry (not the library's); the volume fraction is the request up to the rounding to a count;
 // centres wrap into the periodic box and the gaps hold across its faces; walls (here Lees-Edwards
 // faces, walls to the packing) keep their spacing; an impossible request says what fits; the CSV
-// list reads and refuses a bad row naming its file and line.
+// list reads and refuses a bad row naming its file and line; two populations pack together.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <string>
 
 #include "coupling_protocol/endpoint/coupling_section.hpp"
@@ -165,16 +166,40 @@ bool inside(const Surface& s, const V& p) {
 
 /// The scene's surfaces, as the particle system places them.
 std::vector<Surface> surfaces(const lbfea::coupling::Case& c, const ScenePlacement& sp) {
-  const TypeDescription d =
-      build_type(c.tables("solid.type").front(), c.table("solid"), c.path().parent_path());
   ParticleSystem sys(1, 0.0);
-  const int id = sys.add_type(d.fe);
+  std::map<std::string, int> ids;
+  for (const auto& t : c.tables("solid.type")) {
+    const TypeDescription d = build_type(t, c.table("solid"), c.path().parent_path());
+    ids[d.name] = d.fe ? sys.add_type(d.fe) : sys.add_type(*d.rigid);
+  }
   std::vector<Surface> out;
   for (const auto& p : sp.particles) {
-    const long k = sys.add_particle(id, p.init);
+    const long k = sys.add_particle(ids.at(p.type), p.init);
     out.push_back({sys.positions(k), sys.triangles(k)});
   }
   return out;
+}
+
+/// The smallest surface gap over every pair and periodic image (x and z periodic, y walls).
+double smallest_gap(const ScenePlacement& sp, const std::vector<Surface>& s, const double L[3],
+                    double enough, long& pairs) {
+  double worst = std::numeric_limits<double>::infinity();
+  pairs = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i; j < s.size(); ++j)
+      for (int kx = -1; kx <= 1; ++kx)
+        for (int kz = -1; kz <= 1; ++kz) {
+          if (i == j && kx == 0 && kz == 0) continue;
+          const V shift(kx * L[0], 0.0, kz * L[2]);
+          Surface b{s[j].x.colwise() + shift, s[j].t};
+          const V ci = sp.particles[i].init.position, cj = sp.particles[j].init.position + shift;
+          if ((ci - cj).norm() > 2 * 12.3 + 2.0) continue;  // bounding spheres (R0 12 + fit)
+          ++pairs;
+          worst = std::min(worst, brute_force_gap(s[i], b, enough));
+          EXPECT_FALSE(inside(b, ci)) << i << " in " << j;
+          EXPECT_FALSE(inside(s[i], cj)) << j << " in " << i;
+        }
+  return worst;
 }
 
 }  // namespace
@@ -206,24 +231,13 @@ TEST(Packing, NoSurfacesCloserThanTheGapByBruteForce) {
   const auto sp = place(c);
   const auto s = surfaces(c, sp);
   const double L[3] = {54, 48, 36};
-  double worst = std::numeric_limits<double>::infinity();
   long pairs = 0;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    for (std::size_t j = i; j < s.size(); ++j)
-      for (int kx = -1; kx <= 1; ++kx)
-        for (int kz = -1; kz <= 1; ++kz) {
-          if (i == j && kx == 0 && kz == 0) continue;
-          const V shift(kx * L[0], 0.0, kz * L[2]);
-          Surface b{s[j].x.colwise() + shift, s[j].t};
-          const V ci = sp.particles[i].init.position, cj = sp.particles[j].init.position + shift;
-          if ((ci - cj).norm() > 2 * 12.3 + 2.0) continue;  // bounding spheres (R0 12 + fit)
-          ++pairs;
-          worst = std::min(worst, brute_force_gap(s[i], b, 1.5));
-          EXPECT_FALSE(inside(b, ci)) << i << " in " << j;
-          EXPECT_FALSE(inside(s[i], cj)) << j << " in " << i;
-        }
+  const double worst = smallest_gap(sp, s, L, 1.5, pairs);
   EXPECT_GT(pairs, 12);
   EXPECT_GE(worst, 1.5) << "closest surfaces";
+  // The check can fail: a cell against itself moved by 0.5 crosses it (0).
+  const Surface moved{s[0].x.colwise() + V(0.5, 0.0, 0.0), s[0].t};
+  EXPECT_EQ(brute_force_gap(s[0], moved, 1.5), 0.0);
   for (const auto& x : s) {
     EXPECT_GT(x.x.row(1).minCoeff(), 1.0);
     EXPECT_LT(x.x.row(1).maxCoeff(), L[1] - 1.0);
@@ -323,4 +337,30 @@ TEST(Packing, CsvListReadsAndRefusesBadRowsByFileAndLine) {
         << e.what();
   }
   fs::remove(csv);
+}
+
+TEST(Packing, TwoPopulationsPackTogether) {
+  // Red cells at 30 % and four platelet-like rigid ellipsoids (semi-axes 3.8, 3.8, 1.1: the
+  // paper's 2.5 um x 0.7 um at its scale) in one packing: every surface pair, across the types
+  // too, at least min_gap apart by the brute-force check.
+  const std::string platelets = R"(
+[[solid.type]]
+name = "platelet"
+kind = "rigid"
+shape = "ellipsoid"
+semi_axes = [3.8, 3.8, 1.1]
+l_fea = 1.5
+[[solid.population]]
+type = "platelet"
+count = 4
+seed = 3
+)";
+  const auto c = load("pk_two", rbc_case("volume_fraction = 0.30\nseed = 15", platelets));
+  const auto sp = place(c);
+  ASSERT_EQ(sp.particles.size(), 14u);
+  EXPECT_EQ(sp.particles.back().type, "platelet");
+  const double L[3] = {54, 48, 36};
+  long pairs = 0;
+  EXPECT_GE(smallest_gap(sp, surfaces(c, sp), L, 1.5, pairs), 1.5);
+  EXPECT_GT(pairs, 10);
 }
