@@ -3,43 +3,45 @@
 //
 // Method: Monte-Carlo growth of hard convex hulls (in the spirit of the Lubachevsky-Stillinger
 // compression, by moves instead of events).
-//  1. Every population particle is shrunk about its centre by a common scale s (0.5 to start) and
-//     inserted at a uniformly random centre with a uniformly random orientation (a unit quaternion
-//     drawn uniformly from the 4-ball by rejection: uniform on SO(3)), retried until it is clear of
-//     the walls and of every particle placed before it (random sequential addition).
+//  1. Every population particle, shrunk to half its size about its centre, is inserted at a
+//     uniformly random centre with a uniformly random orientation (a unit quaternion drawn
+//     uniformly from the 4-ball by rejection: uniform on SO(3)), retried until it is clear of the
+//     walls and of every particle placed before it (random sequential addition).
 //  2. Sweeps: each particle in turn tries a random translation or a small random rotation; the
 //     move is kept when the particle stays clear (below). The step sizes adapt so that about 40 %
 //     of the moves are kept.
-//  3. After each sweep the scale grows half way to the largest scale the current configuration
-//     certifiably allows: for every pair within reach, GJK's best separating axis n gives a gap
-//     n.(c_b - c_a) - s (h_a(n) + h_b(-n)) that is linear in s (h the hulls' support functions at
-//     scale 1), and so does each wall constraint. When the allowed scale reaches 1 the particles
-//     have their full size and the packing is done.
-// "Clear" means: the convex hulls of the meshed surfaces (the very nodes the fluid will see) are at
-// least min_gap apart, certified by a separating axis (convex_gap.hpp); each surface is more than
-// wall_clearance from a wall face (the placement check's one lattice spacing: a surface needs a
-// fluid node before the wall); a particle does not meet its own periodic image. Periodic axes wrap
-// centres and test the images of every neighbour. Explicit particles ([[solid.particle]], the CSV)
-// are fixed obstacles at full size. A red cell's hull fills its dimples, so the true surface gap is
-// at least the hull gap; the result's gaps are then measured exactly on the triangle meshes
-// (mesh_gap.hpp), independently of the hull test.
+//  3. After each sweep each particle in turn (Gauss-Seidel) grows half way to the largest scale s
+//     its constraints certify: for every neighbour within reach, a separating axis n (the cached
+//     one, or GJK's best where that one limits) gives the gap n.(c_b - c_a) - s h_a(n) - s_b
+//     h_b(-n), linear in s (h the hulls' support functions at scale 1), and so does each wall.
 //     A particle grows at most 0.001 a sweep and at most 0.01 ahead of the smallest: slow, even
 //     growth leaves the moves time to rearrange (fast growth cages small particles between grown
-//     ones, tried).
+//     ones: tried). When every particle has scale 1 the packing is done.
 //  4. Jams: when the smallest particle has not grown by 1e-4 (relative) in stall_sweeps sweeps,
 //     the packing starts again from a fresh insertion (seeds derived from the populations' and the
-//     attempt's number); small boxes jam this way depending on the seed (shrinking every particle
-//     by 5 to 30 % and growing again re-forms the same jam: tried).
+//     attempt's number); small boxes jam this way depending on the seed (tried and dropped:
+//     shrinking every particle by 5 to 30 % re-forms the same jam; moving the caged particle to a
+//     free place packs less).
+// "Clear" means: the convex hulls of the meshed surfaces (the very nodes the fluid will see) are at
+// least min_gap apart, certified by a separating axis (convex_gap.hpp); each surface is at least
+// wall_clearance from a wall face (at least the placement check's one lattice spacing: a surface
+// needs a fluid node before the wall); a particle does not meet its own periodic image. Periodic
+// axes wrap centres and test the images of every neighbour. Explicit particles ([[solid.particle]],
+// the CSV) are fixed obstacles at full size. A red cell's hull fills its dimples, so the true
+// surface gap is at least the hull gap; the result's gaps are then measured exactly on the
+// triangle meshes (mesh_gap.hpp), independently of the hull test.
 // Limits: it gives up after max_restarts + 1 jams or max_sweeps (all attempts together), and
 // reports the smallest scale and the volume reached (the sum of s^3 V over the request's). The
 // hull test makes face-to-face stacks of red cells (rouleaux) look closer than they are, so the
-// reachable fraction of red cells is lower than that of their true shapes (docs/packing.md).
+// reachable fraction of red cells is lower than that of their true shapes (docs/packing.md: about
+// 37 % at min_gap 1.5).
 //
 // Reproducibility: each population draws its insertions from std::mt19937_64(seed) (fully
 // specified by the C++ standard) with its own uniform mapping (53 random bits), the sweeps from an
 // engine seeded by all the populations' seeds; only +, -, *, /, sqrt are used on the way, and the
 // files are compiled with -ffp-contract=off, so the same case and meshes give the same packing bit
-// for bit on any IEEE-754 machine. Single-threaded, so the thread count does not matter either.
+// for bit on any IEEE-754 machine (the meshes themselves come from generators.cpp, built with the
+// project's flags and libm). Single-threaded, so the thread count does not matter either.
 // Lattice units; the fluid's frame (box faces at 0 and n).
 #pragma once
 
