@@ -71,7 +71,7 @@ void add_placement_sections(coupling::Schema& schema) {
           "(at least the placement check's 1; 1.5 leaves room for the first steps' motion)");
   k.integer("max_sweeps").def(20000).at_least(1).help("most Monte-Carlo sweeps");
   k.integer("stall_sweeps")
-      .def(400)
+      .def(1000)
       .at_least(10)
       .help("sweeps without growth of the particles' scale before the packing gives up");
 }

@@ -37,8 +37,8 @@ namespace {
 
 using clock_type = std::chrono::steady_clock;
 constexpr double kMargin = 1e-9;  // certified gaps keep this to spare (round-off of the poses)
-constexpr double kLead = 0.01;    // how far a particle may grow ahead of the smallest (grow())
-constexpr double kRate = 0.001;   // most growth of a particle's scale in one sweep (grow())
+constexpr double kLead = 0.003;   // how far a particle may grow ahead of the smallest (grow())
+constexpr double kRate = 0.0003;  // most growth of a particle's scale in one sweep (grow())
 
 /// A random unit quaternion, uniform on S^3 (so its rotation is uniform on SO(3)): a point drawn
 /// uniformly from the cube [-1, 1]^4, kept when inside the unit ball, projected to the sphere.

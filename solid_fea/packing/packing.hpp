@@ -14,7 +14,7 @@
 //     its constraints certify: for every neighbour within reach, a separating axis n (the cached
 //     one, or GJK's best where that one limits) gives the gap n.(c_b - c_a) - s h_a(n) - s_b
 //     h_b(-n), linear in s (h the hulls' support functions at scale 1), and so does each wall.
-//     A particle grows at most 0.001 a sweep and at most 0.01 ahead of the smallest: slow, even
+//     A particle grows at most 0.0003 a sweep and at most 0.003 ahead of the smallest: slow, even
 //     growth leaves the moves time to rearrange (fast growth cages small particles between grown
 //     ones: tried). When every particle has scale 1 the packing is done.
 //  4. Jams: when the smallest particle has not grown by 1e-4 (relative) in stall_sweeps sweeps,
@@ -94,7 +94,7 @@ struct Problem {
   std::vector<Population> populations;
   double min_gap = 1.0;  ///< required clear gap between hulls (lattice units)
   long max_sweeps = 20000;
-  long stall_sweeps = 400;
+  long stall_sweeps = 1000;
   long max_restarts = 4;  ///< fresh insertions after a jam before giving up
 };
 

@@ -206,12 +206,11 @@ double smallest_gap(const ScenePlacement& sp, const std::vector<Surface>& s, con
 
 TEST(Packing, SameSeedSamePackingOtherSeedAnother) {
   // Bitwise: the engines are std::mt19937_64 with our own 53-bit mapping, and the packing uses no
-  // libm (packing.hpp), so a rerun reproduces every coordinate exactly. At 30 % (10 cells): at 35 %
-  // in this box about half the seeds jam (of 1, 2, 3, 4, 15, 16 the seeds 2, 3 and 16 do).
-  const auto a = place(load("pk_a", rbc_case("volume_fraction = 0.30\nseed = 15")));
-  const auto b = place(load("pk_b", rbc_case("volume_fraction = 0.30\nseed = 15")));
-  const auto o = place(load("pk_o", rbc_case("volume_fraction = 0.30\nseed = 16")));
-  ASSERT_EQ(a.particles.size(), 10u);
+  // libm (packing.hpp), so a rerun reproduces every coordinate exactly.
+  const auto a = place(load("pk_a", rbc_case("volume_fraction = 0.35\nseed = 15")));
+  const auto b = place(load("pk_b", rbc_case("volume_fraction = 0.35\nseed = 15")));
+  const auto o = place(load("pk_o", rbc_case("volume_fraction = 0.35\nseed = 16")));
+  ASSERT_EQ(a.particles.size(), 12u);
   ASSERT_EQ(b.particles.size(), a.particles.size());
   ASSERT_EQ(o.particles.size(), a.particles.size());
   double differ = 0.0;
