@@ -33,8 +33,8 @@
 // Limits: it gives up after max_restarts + 1 jams or max_sweeps (all attempts together), and
 // reports the smallest scale and the volume reached (the sum of s^3 V over the request's). The
 // hull test makes face-to-face stacks of red cells (rouleaux) look closer than they are, so the
-// reachable fraction of red cells is lower than that of their true shapes (docs/packing.md: about
-// 37 % at min_gap 1.5).
+// reachable fraction of red cells is lower than that of their true shapes (docs/packing.md: 40 %
+// packs at min_gap 1.5, 45 % stopped at 0.395).
 //
 // Reproducibility: each population draws its insertions from std::mt19937_64(seed) (fully
 // specified by the C++ standard) with its own uniform mapping (53 random bits), the sweeps from an
