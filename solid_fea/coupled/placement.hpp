@@ -12,8 +12,10 @@
 //                        and two surfaces closer than that may cut the same link, which the fluid
 //                        refuses at step 0 with or without [contact]; measured: a packing at gap
 //                        1.005 stopped the fluid at once), wall_gap (default 1.5, at least the
-//                        placement check's 1: measured, a cell packed 1.006 from a Lees-Edwards
-//                        face reached 0.993 in 18 steps of shear, which stops the fluid),
+//                        placement check's 1: a particle moves and deforms in the first steps,
+//                        and the fluid stops when a surface comes within 1 of a Lees-Edwards
+//                        face; measured, a cell packed 1.006 from one reached 0.993 in 18 steps,
+//                        in a run whose membranes were below the added-mass limit, rho t < 1.9),
 //                        max_sweeps, stall_sweeps.
 //  solid.particles_csv   header type,x,y,z,rx,ry,rz[,vx,vy,vz], one particle a row, a path relative
 //                        to the case file; rx, ry, rz the rotation vector of the body axes (rad),
