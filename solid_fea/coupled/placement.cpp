@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/endpoint/participant.hpp"
 #include "coupling_protocol/interface/flow_scales.hpp"
 #include "solid_fea/app/solid_case.hpp"
@@ -55,14 +56,10 @@ void add_placement_sections(coupling::Schema& schema) {
           "its vorticity as spin; rest = still");
   auto& k =
       schema.section("solid.packing", "how populations are packed (docs/packing.md)").optional();
-  k.real("min_gap")
-      .def(1.5)
-      .greater_than(std::sqrt(2.0),
-                    "a D3Q19 link is up to sqrt 2 long: two surfaces closer than that may cut "
-                    "the same link, which the fluid refuses at once, with [contact] too")
-      .help(
-          "clear gap required between particle surfaces (their convex hulls), lattice units; "
-          "above sqrt 2 so that no lattice link crosses two surfaces (the fluid refuses that)");
+  k.real("min_gap").def(1.5).greater_than(0.0).help(
+      "clear gap required between particle surfaces (their convex hulls), lattice units; "
+      "without [contact] above sqrt 2, so that no lattice link crosses two surfaces (the fluid "
+      "refuses that)");
   k.real("wall_gap")
       .def(1.5)
       .at_least(1.0, "the placement check needs a lattice spacing of fluid before a wall")
@@ -215,6 +212,12 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   const CaseTable& solid = c.table("solid");
   const CaseTable* settings = c.has("solid.packing") ? &c.table("solid.packing") : nullptr;
   const double min_gap = settings ? settings->real("min_gap") : 1.5;
+  if (!(min_gap > std::sqrt(2.0)) && !coupling::contact::read_contact(c).enabled)
+    settings->fail("min_gap",
+                   "must be above sqrt 2 = 1.41421 without [contact]: a D3Q19 link is up to sqrt 2 "
+                   "long, two surfaces closer than that may cut the same link, and the fluid "
+                   "refuses that at step 0; raise min_gap or enable [contact] (whose fluid keeps "
+                   "the nearer crossing)");
   packing::Problem prob;
   prob.min_gap = min_gap;
   if (settings) {
@@ -298,16 +301,16 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
     const double s3 = r.scale * r.scale * r.scale;
     long total = 0;
     for (const auto& p : prob.populations) total += p.count;
-    first.fail(key, "cannot be packed at solid.packing.min_gap = " + fmt("%g", min_gap) + ": " +
-                        r.why + " after " + std::to_string(r.sweeps) +
-                        " sweeps with the population particles at " + fmt("%.3f", r.scale) +
-                        " of their size, which is a volume fraction of " +
-                        fmt("%.3f", (s3 * requested + fixed_volume) / box_volume) +
-                        " of the requested " +
-                        fmt("%.3f", (requested + fixed_volume) / box_volume) +
-                        "; what fits is about " + std::to_string(long(std::floor(s3 * total))) +
-                        " particles of full size (that fraction): lower the count or the "
-                        "volume fraction, widen the box, or lower min_gap (above sqrt 2)");
+    first.fail(
+        key,
+        "cannot be packed at solid.packing.min_gap = " + fmt("%g", min_gap) + ": " + r.why +
+            " after " + std::to_string(r.sweeps) + " sweeps with the population particles at " +
+            fmt("%.3f", r.scale) + " of their size, which is a volume fraction of " +
+            fmt("%.3f", (s3 * requested + fixed_volume) / box_volume) + " of the requested " +
+            fmt("%.3f", (requested + fixed_volume) / box_volume) + "; what fits is about " +
+            std::to_string(long(std::floor(s3 * total))) +
+            " particles of full size (that fraction): lower the count or the "
+            "volume fraction, widen the box, or lower min_gap (above sqrt 2 without [contact])");
   }
   // Motion of the populations' particles, and the scene's list.
   const proto::FlowScales flow = proto::flow_scales(c);

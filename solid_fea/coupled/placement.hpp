@@ -8,15 +8,16 @@
 //                        centre and half its vorticity as spin, flow_scales.hpp) or "rest".
 //                        Positions uniformly random, orientations uniform on SO(3), then packed.
 //  [solid.packing]       min_gap (required clear gap between the surfaces' convex hulls, lattice
-//                        units; default 1.5, at least sqrt 2: a D3Q19 link is up to sqrt 2 long,
-//                        and two surfaces closer than that may cut the same link, which the fluid
-//                        refuses at step 0 with or without [contact]; measured: a packing at gap
-//                        1.005 stopped the fluid at once), wall_gap (default 1.5, at least the
-//                        placement check's 1: a particle moves and deforms in the first steps,
-//                        and the fluid stops when a surface comes within 1 of a Lees-Edwards
-//                        face; measured, a cell packed 1.006 from one reached 0.993 in 18 steps,
-//                        in a run whose membranes were below the added-mass limit, rho t < 1.9),
-//                        max_sweeps, stall_sweeps.
+//                        units; default 1.5; without [contact] above sqrt 2: a D3Q19 link is up to
+//                        sqrt 2 long, and two surfaces closer than that may cut the same link,
+//                        which the fluid refuses at step 0 (measured: a packing at gap 1.005
+//                        stopped the fluid at once); with [contact] enabled any gap > 0, the
+//                        fluid keeping the nearer crossing (main's particle_boundary.cpp)),
+//                        wall_gap (default 1.5, at least the placement check's 1: a particle moves
+//                        and deforms in the first steps, and the fluid stops when a surface comes
+//                        within 1 of a Lees-Edwards face; measured, a cell packed 1.006 from one
+//                        reached 0.993 in 18 steps, in a run whose membranes were below the
+//                        added-mass limit, rho t < 1.9), max_sweeps, stall_sweeps.
 //  solid.particles_csv   header type,x,y,z,rx,ry,rz[,vx,vy,vz], one particle a row, a path relative
 //                        to the case file; rx, ry, rz the rotation vector of the body axes (rad),
 //                        as [[solid.particle]] rotation; '#' lines and blank lines skipped.

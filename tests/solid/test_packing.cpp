@@ -309,6 +309,10 @@ TEST(Packing, ImpossibleRequestsSayWhatFits) {
   small.replace(small.find("ny = 48"), 7, "ny = 20");
   const std::string big = message(small);
   EXPECT_NE(big.find("does not fit the box"), std::string::npos) << big;
+  // A gap a D3Q19 link can span twice, without [contact].
+  const std::string close = message(rbc_case("count = 4", "[solid.packing]\nmin_gap = 1.2\n"));
+  EXPECT_NE(close.find("solid.packing.min_gap = 1.2 must be above sqrt 2"), std::string::npos)
+      << close;
 }
 
 TEST(Packing, CsvListReadsAndRefusesBadRowsByFileAndLine) {
