@@ -3,8 +3,8 @@
 // exact minimum surface gap, sweeps and the packing's wall time (the figure of merit).
 //   bench-packing CASE.toml [section.key=value ...]
 // e.g. the paper's scale, 200 red cells at 40 % between Lees-Edwards faces (docs/packing.md):
-//   bench-packing cases/suspension_packing.toml fluid.nx=127 fluid.ny=127 fluid.nz=85 \
-//     solid.population.volume_fraction=0.40
+//   bench-packing cases/suspension_packing.toml fluid.nx=127 fluid.ny=127 fluid.nz=85
+//     solid.population.volume_fraction=0.40  (one line)
 #include <chrono>
 #include <cstdio>
 #include <iostream>

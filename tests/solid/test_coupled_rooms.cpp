@@ -58,7 +58,7 @@ Eigen::Matrix3Xd as_matrix(const std::vector<Vec3>& nodes) {
 
 /// A scene of one rigid particle of the given surface, density 2, placed at `at`.
 CoupledScene rigid_scene(const SurfaceMesh& m, const Vec3& at) {
-  CoupledScene s{{}, ParticleSystem(1, 1.0), {}, {}};
+  CoupledScene s{{}, ParticleSystem(1, 1.0), {}, {}, {}};
   TypeDescription d;
   d.name = "rigid";
   d.kind = TypeKind::Rigid;
