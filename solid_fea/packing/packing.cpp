@@ -119,9 +119,10 @@ class Packer {
   }
   bool walls_ok(const Body& b, double s) const;
   /// Calls f(j, shift) for every body j != i (and its periodic images) whose bounding sphere at
-  /// full size reaches that of a body at centre c.
+  /// full size reaches that of a body of `shape` at centre c (`shape` is the trial's: body i itself
+  /// may not be inserted yet, and then has no shape of its own).
   template <class F>
-  void for_neighbours(long i, const Vec3& c, F&& f) const;
+  void for_neighbours(long i, int shape, const Vec3& c, F&& f) const;
   bool clear(long i, const Body& trial);
   Vec3& axis_of(long i, long j, const Vec3& shift, bool& flipped);
   std::uint64_t key(long i, long j, const Vec3& shift) const;
@@ -204,7 +205,7 @@ void Packer::erase(long i) {
 }
 
 template <class F>
-void Packer::for_neighbours(long i, const Vec3& c, F&& f) const {
+void Packer::for_neighbours(long i, int shape, const Vec3& c, F&& f) const {
   int lo[3], hi[3], home[3];
   {
     const int h = cell_of(c);
@@ -224,7 +225,7 @@ void Packer::for_neighbours(long i, const Vec3& c, F&& f) const {
       hi[a] = std::min(nc_[a] - 1, home[a] + 1);
     }
   }
-  const double r_i = p_.shapes[std::size_t(bodies_[std::size_t(i)].shape)].hull.radius();
+  const double r_i = p_.shapes[std::size_t(shape)].hull.radius();
   for (int z = lo[2]; z <= hi[2]; ++z)
     for (int y = lo[1]; y <= hi[1]; ++y)
       for (int x = lo[0]; x <= hi[0]; ++x) {
@@ -269,7 +270,7 @@ Vec3& Packer::axis_of(long i, long j, const Vec3& shift, bool& flipped) {
 bool Packer::clear(long i, const Body& trial) {
   if (!walls_ok(trial, scale_of(trial))) return false;
   bool ok = true;
-  for_neighbours(i, trial.centre, [&](long j, const Vec3& shift) {
+  for_neighbours(i, trial.shape, trial.centre, [&](long j, const Vec3& shift) {
     if (!ok) return;
     const Body& b = bodies_[std::size_t(j)];
     if (b.shape < 0) return;  // not inserted yet
@@ -381,7 +382,7 @@ bool Packer::grow() {
         s_max = std::min(s_max, (L - clr - a.centre[k]) / a.up[kk]);
       }
     }
-    for_neighbours(i, a.centre, [&](long j, const Vec3& shift) {
+    for_neighbours(i, a.shape, a.centre, [&](long j, const Vec3& shift) {
       const Body& b = bodies_[std::size_t(j)];
       bool flipped = false;
       Vec3& axis = axis_of(i, j, shift, flipped);
