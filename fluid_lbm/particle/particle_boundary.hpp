@@ -215,7 +215,6 @@ class ParticleBoundary {
   bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
   double link_mass_rate_ = 0.0, mass_links_ = 0.0;
-  std::int64_t total_links_ = 0;
 };
 
 }  // namespace lbfea::fluid

@@ -204,6 +204,125 @@ bool has_populations(const Case& c) {
   return !c.tables("solid.population").empty();
 }
 
+namespace {
+
+/// The count a population asks for (its count, or its volume fraction of the box in meshed
+/// volumes); InputError when less than one particle or when the type cannot fit the box along its
+/// axes in any orientation.
+long population_count(const CaseTable& pt, const packing::Shape& sh, const packing::Box& box,
+                      double min_gap) {
+  const double box_volume = box.volume();
+  long count = long(pt.integer("count"));
+  const double phi = pt.real("volume_fraction");
+  if (phi > 0.0) {
+    count = std::lround(phi * box_volume / sh.volume);
+    if (count < 1)
+      pt.fail("volume_fraction", "is less than one " + sh.name + " (meshed volume " +
+                                     fmt("%.4g", sh.volume) + ") in the box of volume " +
+                                     fmt("%.6g", box_volume));
+  }
+  // The smallest widths of the hull along its body axes against the room in the box.
+  std::array<double, 3> widths{}, room{};
+  for (int a = 0; a < 3; ++a) {
+    const Vec3 e = Vec3::Unit(a);
+    widths[std::size_t(a)] = sh.hull.support(e) + sh.hull.support(-e);
+    room[std::size_t(a)] = box.periodic[std::size_t(a)]
+                               ? box.size[std::size_t(a)] - min_gap
+                               : box.size[std::size_t(a)] - 2.0 * box.wall_clearance;
+  }
+  std::sort(widths.begin(), widths.end());
+  std::sort(room.begin(), room.end());
+  for (int a = 0; a < 3; ++a)
+    if (widths[std::size_t(a)] > room[std::size_t(a)])
+      pt.fail("type", "does not fit the box in any orientation along its axes: its widths " +
+                          fmt("%.4g", widths[0]) + ", " + fmt("%.4g", widths[1]) + ", " +
+                          fmt("%.4g", widths[2]) + " against the room " + fmt("%.4g", room[0]) +
+                          ", " + fmt("%.4g", room[1]) + ", " + fmt("%.4g", room[2]) +
+                          " (walls keep one spacing, periodic axes min_gap); widen the box");
+  return count;
+}
+
+/// The packed populations' particles appended to the scene's list (and to `all`), in case order,
+/// each at rest or moving with the undisturbed flow at its centre.
+void add_population_particles(const Case& c, const packing::Problem& prob, const packing::Result& r,
+                              std::vector<packing::Placement>& all, ScenePlacement& out) {
+  const auto& pops = c.tables("solid.population");
+  const proto::FlowScales flow = proto::flow_scales(c);
+  std::size_t k = 0;
+  for (std::size_t q = 0; q < prob.populations.size(); ++q) {
+    const CaseTable& pt = pops[q];
+    for (long n = 0; n < prob.populations[q].count; ++n, ++k) {
+      const packing::Placement& pl = r.particles[k];
+      const Eigen::AngleAxisd aa(pl.orientation);
+      PlacedParticle p;
+      p.type = pt.string("type");
+      p.init.position = pl.centre;
+      p.init.rotation = aa.angle() * aa.axis();
+      if (pt.string("velocity") == "flow") {
+        std::array<double, 3> u, w;
+        if (!proto::undisturbed_motion(flow, {pl.centre.x(), pl.centre.y(), pl.centre.z()}, u, w))
+          pt.fail("velocity",
+                  "needs a fluid.initial with one undisturbed profile (rest, uniform, "
+                  "couette, poiseuille, shear); fluid.initial = \"" +
+                      flow.initial + "\": set velocity = \"rest\"");
+        p.init.velocity = {u[0], u[1], u[2]};
+        p.init.angular_velocity = {w[0], w[1], w[2]};
+      }
+      p.source = "population " + std::to_string(q) + " (" + p.type + ") #" + std::to_string(n);
+      all.push_back({prob.populations[q].shape, p.init.position, orientation_of(p.init.rotation)});
+      out.particles.push_back(std::move(p));
+    }
+  }
+}
+
+/// The packing's report (summary.json's metrics.packing and the log line): what was asked, what the
+/// packing reached, and the exact gaps of what the scene will hold, measured on the meshes.
+/// `requested`: the particles' total meshed volume, explicit ones included.
+void write_report(const packing::Problem& prob, const packing::Result& r,
+                  const std::vector<packing::Placement>& all, json pops_json, double requested,
+                  ScenePlacement& out) {
+  const double box_volume = prob.box.volume();
+  // The exact gaps of what the scene will hold (rotation vectors as the particle system reads
+  // them), measured on the meshes.
+  const double reach = std::max(2.0, 2.0 * prob.min_gap);
+  const packing::Gaps g = packing::measure_gaps(prob.box, prob.shapes, all, reach);
+  double volume = 0.0;
+  for (const auto& p : all) volume += prob.shapes[std::size_t(p.shape)].volume;
+  const double phi = volume / box_volume;
+  out.packing = {
+      {"method",
+       "Monte-Carlo growth of convex hulls (solid_fea/packing/packing.hpp, docs/packing.md)"},
+      {"populations", pops_json},
+      {"particles", long(all.size())},
+      {"volume_fraction", phi},
+      {"volume_fraction_requested", requested / box_volume},
+      {"min_gap_required", prob.min_gap},
+      {"min_surface_gap", std::isfinite(g.surface) ? json(g.surface) : json(nullptr)},
+      {"min_surface_gap_meaning",
+       "smallest distance between two triangulated surfaces (periodic images included), exact; "
+       "null when no two surfaces come within " +
+           fmt("%g", reach)},
+      {"closest_pair", {g.pair_a, g.pair_b}},
+      {"min_wall_gap", std::isfinite(g.wall) ? json(g.wall) : json(nullptr)},
+      {"wall_gap_required", prob.box.wall_clearance},
+      {"nested", g.nested},
+      {"sweeps", r.sweeps},
+      {"restarts", r.restarts},
+      {"acceptance", r.acceptance},
+      {"seconds", r.seconds},
+      {"walls", {!prob.box.periodic[0], !prob.box.periodic[1], !prob.box.periodic[2]}}};
+  char line[400];
+  std::snprintf(
+      line, sizeof line,
+      "packing: %ld particles in %gx%gx%g, volume fraction %.4f (requested %.4f), min "
+      "surface gap %.4g (required %g), min wall gap %.4g, %ld sweeps (%ld restarts), %.2f s",
+      long(all.size()), prob.box.size[0], prob.box.size[1], prob.box.size[2], phi,
+      requested / box_volume, g.surface, prob.min_gap, g.wall, r.sweeps, r.restarts, r.seconds);
+  out.summary = line;
+}
+
+}  // namespace
+
 ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   ScenePlacement out;
   out.particles = explicit_particles(c);
@@ -254,33 +373,7 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   for (const auto& pt : pops) {
     const int sid = shape_for(pt.string("type"));
     const packing::Shape& sh = prob.shapes[std::size_t(sid)];
-    long count = long(pt.integer("count"));
-    const double phi = pt.real("volume_fraction");
-    if (phi > 0.0) {
-      count = std::lround(phi * box_volume / sh.volume);
-      if (count < 1)
-        pt.fail("volume_fraction", "is less than one " + sh.name + " (meshed volume " +
-                                       fmt("%.4g", sh.volume) + ") in the box of volume " +
-                                       fmt("%.6g", box_volume));
-    }
-    // The smallest widths of the hull along its body axes against the room in the box.
-    std::array<double, 3> widths{}, room{};
-    for (int a = 0; a < 3; ++a) {
-      const Vec3 e = Vec3::Unit(a);
-      widths[std::size_t(a)] = sh.hull.support(e) + sh.hull.support(-e);
-      room[std::size_t(a)] = prob.box.periodic[std::size_t(a)]
-                                 ? prob.box.size[std::size_t(a)] - min_gap
-                                 : prob.box.size[std::size_t(a)] - 2.0 * prob.box.wall_clearance;
-    }
-    std::sort(widths.begin(), widths.end());
-    std::sort(room.begin(), room.end());
-    for (int a = 0; a < 3; ++a)
-      if (widths[std::size_t(a)] > room[std::size_t(a)])
-        pt.fail("type", "does not fit the box in any orientation along its axes: its widths " +
-                            fmt("%.4g", widths[0]) + ", " + fmt("%.4g", widths[1]) + ", " +
-                            fmt("%.4g", widths[2]) + " against the room " + fmt("%.4g", room[0]) +
-                            ", " + fmt("%.4g", room[1]) + ", " + fmt("%.4g", room[2]) +
-                            " (walls keep one spacing, periodic axes min_gap); widen the box");
+    const long count = population_count(pt, sh, prob.box, min_gap);
     requested += double(count) * sh.volume;
     prob.populations.push_back({sid, count, std::uint64_t(pt.integer("seed"))});
     pops_json.push_back({{"type", sh.name},
@@ -312,71 +405,8 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
             " particles of full size (that fraction): lower the count or the "
             "volume fraction, widen the box, or lower min_gap (above sqrt 2 without [contact])");
   }
-  // Motion of the populations' particles, and the scene's list.
-  const proto::FlowScales flow = proto::flow_scales(c);
-  std::size_t k = 0;
-  for (std::size_t q = 0; q < pops.size(); ++q) {
-    const CaseTable& pt = pops[q];
-    for (long n = 0; n < prob.populations[q].count; ++n, ++k) {
-      const packing::Placement& pl = r.particles[k];
-      const Eigen::AngleAxisd aa(pl.orientation);
-      PlacedParticle p;
-      p.type = pt.string("type");
-      p.init.position = pl.centre;
-      p.init.rotation = aa.angle() * aa.axis();
-      if (pt.string("velocity") == "flow") {
-        std::array<double, 3> u, w;
-        if (!proto::undisturbed_motion(flow, {pl.centre.x(), pl.centre.y(), pl.centre.z()}, u, w))
-          pt.fail("velocity",
-                  "needs a fluid.initial with one undisturbed profile (rest, uniform, "
-                  "couette, poiseuille, shear); fluid.initial = \"" +
-                      flow.initial + "\": set velocity = \"rest\"");
-        p.init.velocity = {u[0], u[1], u[2]};
-        p.init.angular_velocity = {w[0], w[1], w[2]};
-      }
-      p.source = "population " + std::to_string(q) + " (" + p.type + ") #" + std::to_string(n);
-      all.push_back({prob.populations[q].shape, p.init.position, orientation_of(p.init.rotation)});
-      out.particles.push_back(std::move(p));
-    }
-  }
-  // The exact gaps of what the scene will hold (rotation vectors as the particle system reads
-  // them), measured on the meshes.
-  const double reach = std::max(2.0, 2.0 * min_gap);
-  const packing::Gaps g = packing::measure_gaps(prob.box, prob.shapes, all, reach);
-  double volume = 0.0;
-  for (const auto& p : all) volume += prob.shapes[std::size_t(p.shape)].volume;
-  const double phi = volume / box_volume;
-  out.packing = {
-      {"method",
-       "Monte-Carlo growth of convex hulls (solid_fea/packing/packing.hpp, docs/packing.md)"},
-      {"populations", pops_json},
-      {"particles", long(all.size())},
-      {"volume_fraction", phi},
-      {"volume_fraction_requested", (requested + fixed_volume) / box_volume},
-      {"min_gap_required", min_gap},
-      {"min_surface_gap", std::isfinite(g.surface) ? json(g.surface) : json(nullptr)},
-      {"min_surface_gap_meaning",
-       "smallest distance between two triangulated surfaces (periodic images included), exact; "
-       "null when no two surfaces come within " +
-           fmt("%g", reach)},
-      {"closest_pair", {g.pair_a, g.pair_b}},
-      {"min_wall_gap", std::isfinite(g.wall) ? json(g.wall) : json(nullptr)},
-      {"wall_gap_required", prob.box.wall_clearance},
-      {"nested", g.nested},
-      {"sweeps", r.sweeps},
-      {"restarts", r.restarts},
-      {"acceptance", r.acceptance},
-      {"seconds", r.seconds},
-      {"walls", {!prob.box.periodic[0], !prob.box.periodic[1], !prob.box.periodic[2]}}};
-  char line[400];
-  std::snprintf(
-      line, sizeof line,
-      "packing: %ld particles in %gx%gx%g, volume fraction %.4f (requested %.4f), min "
-      "surface gap %.4g (required %g), min wall gap %.4g, %ld sweeps (%ld restarts), %.2f s",
-      long(all.size()), prob.box.size[0], prob.box.size[1], prob.box.size[2], phi,
-      (requested + fixed_volume) / box_volume, g.surface, min_gap, g.wall, r.sweeps, r.restarts,
-      r.seconds);
-  out.summary = line;
+  add_population_particles(c, prob, r, all, out);
+  write_report(prob, r, all, std::move(pops_json), requested + fixed_volume, out);
   return out;
 }
 
