@@ -49,8 +49,6 @@ class LinkTracker {
   const std::vector<std::int64_t>& far() const { return far_; }
 
   std::int64_t rebuilds() const { return rebuilds_; }
-  std::size_t candidates() const { return cand_.size(); }
-  double skin() const { return skin_; }
 
  private:
   void rebuild(const LatticeExtent& lattice, const SurfaceView& surface);

@@ -65,8 +65,6 @@ struct FamilyTest {
     }
   };
 
-  FamilyTest(V3 a, V3 b, V3 c, int i, LinkSide side) : FamilyTest(Triangle(a, b, c), i, side) {}
-
   FamilyTest(const Triangle& t, int i, LinkSide side)
       : a(t.a), e1(t.e1), e2(t.e2), nrm(t.nrm), margin(t.margin) {
     dir = {double(d3q19::c[i][0]), double(d3q19::c[i][1]), double(d3q19::c[i][2])};
