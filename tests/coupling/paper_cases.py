@@ -42,6 +42,7 @@ import tempfile
 src, build = sys.argv[1], sys.argv[2]
 lbfea = os.path.join(build, "bin", "lbfea")
 failures = []
+as_shipped = set()  # cases run here exactly as shipped (no --steps, no --set)
 
 
 def run(case, out, *extra):
@@ -55,6 +56,8 @@ def run(case, out, *extra):
     if p.returncode != 0 or s.get("status") != "ok":
         failures.append(f"{case}: exit {p.returncode}, status {s.get('status')}\n{p.stderr[-2000:]}")
         return None
+    if not extra:
+        as_shipped.add(case)
     return s
 
 
@@ -212,6 +215,15 @@ with tempfile.TemporaryDirectory() as tmp:
             log = open(os.path.join(out, "run.log")).read() if os.path.exists(os.path.join(out, "run.log")) else ""
             check("replay." + side, p.returncode == 0 and "all identical" in log,
                   f"exit {p.returncode}; " + next((l for l in log.splitlines() if "replay:" in l), "no replay line"))
+
+# tests/foundation/all_cases.sh leaves the cases it lists in checked_elsewhere to this script; each
+# must have run here as shipped, or no test would run it.
+with open(os.path.join(src, "tests", "foundation", "all_cases.sh")) as f:
+    listed = re.search(r"checked_elsewhere=\(([^)]*)\)", f.read())
+elsewhere = set(listed.group(1).split()) if listed else set()
+check("all_cases.checked_elsewhere_ran_here", bool(elsewhere) and elsewhere <= as_shipped,
+      f"{len(elsewhere)} cases left to this script by all_cases.sh; not run here as shipped: "
+      f"{sorted(elsewhere - as_shipped) or 'none'}")
 
 if failures:
     print("\n".join(failures), file=sys.stderr)

@@ -1,7 +1,13 @@
 #!/usr/bin/env bash
 # Every case file in cases/ runs as shipped and writes summary.json with status "ok" (the brief's
 # rule for cases/). Each case must start with a comment saying what it checks.
+# The cases in checked_elsewhere are run as shipped, and their stated figures checked, by
+# tests/coupling/paper_cases.py (which fails if it no longer runs one of them as shipped): running
+# them here too would only repeat about two minutes of CI. They still get the comment check.
 set -u
+checked_elsewhere=(capsule_shear inflated_sphere sphere_stresslet sphere_stresslet_unbounded
+                   capsule_shear_unbounded stability_plate pair_passing pair_passing_capsules
+                   settling_sphere)
 src=${1:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
 bin=${2:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
 out=$(mktemp -d)
@@ -12,6 +18,9 @@ for c in "$src"/cases/*.toml; do
   name=$(basename "$c" .toml)
   if ! head -n 1 "$c" | grep -q '^#'; then
     echo "FAIL $name: the case does not open with a comment saying what it checks"; fail=1; continue
+  fi
+  if [[ " ${checked_elsewhere[*]} " == *" $name "* ]]; then
+    printf 'ok   %-28s (run as shipped by tests/coupling/paper_cases.py)\n' "$name"; continue
   fi
   start=$(date +%s%N)
   "$bin/bin/lbfea" run "$c" --quiet --out "$out/$name" >"$out/$name.log" 2>&1
