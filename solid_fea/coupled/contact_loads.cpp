@@ -126,17 +126,18 @@ std::vector<double> ContactLoads::evaluate(const ParticleSystem& sys, long step)
   return flat;
 }
 
-std::vector<NodalForces> ContactLoads::with(const std::vector<NodalForces>& fluid,
-                                            std::span<const double> contact) const {
-  std::vector<NodalForces> f = fluid;
+const std::vector<NodalForces>& ContactLoads::with(const std::vector<NodalForces>& fluid,
+                                                   std::span<const double> contact) {
+  loaded_ = fluid;  // same shapes every step: the copy reuses loaded_'s storage
+  loaded_.resize(std::size_t(scene_.size()));
   for (long p = 0; p < scene_.size(); ++p) {
-    NodalForces& q = f[std::size_t(p)];
+    NodalForces& q = loaded_[std::size_t(p)];
     const long nodes = scene_.system.node_count(p);
     if (q.force.cols() != nodes) q.force = Eigen::Matrix3Xd::Zero(3, nodes);
     const double* c = contact.data() + offset_[std::size_t(p)];
     for (long i = 0; i < 3 * nodes; ++i) q.force.data()[i] += c[i];
   }
-  return f;
+  return loaded_;
 }
 
 void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& fluid, long step) {
@@ -155,12 +156,14 @@ void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& flu
     forces_ = with(std::vector<NodalForces>(std::size_t(scene_.size())), at_t);
     return;
   }
-  const ParticleSystem start = sys;
+  // The state at t, to step from again each iteration. A member, so that the copy reuses its
+  // storage (a fresh copy of 200 cells' blocks is some 10 MB of page faults every step).
+  start_ = sys;
   iteration_.start(at_t);
   long iterations = 0;
-  std::vector<double> used;
+  std::vector<double>& used = used_;
   for (;;) {
-    sys = start;
+    if (iterations > 0) sys = start_;
     used.assign(iteration_.guess().begin(), iteration_.guess().end());
     const auto t0 = clock_type::now();
     sys.step(with(fluid, used));
@@ -193,8 +196,7 @@ void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& flu
     fig_.iterations += iterations;
     fig_.iterations_max = std::max(fig_.iterations_max, iterations);
   }
-  std::vector<NodalForces> none(std::size_t(scene_.size()));
-  forces_ = with(none, guess);
+  forces_ = with(std::vector<NodalForces>(std::size_t(scene_.size())), guess);
 }
 
 nlohmann::json ContactLoads::report() const {

@@ -55,8 +55,9 @@ class ContactLoads {
  private:
   /// The model on the particles of `sys` now, spread to nodal forces (a flat vector, 3 per node).
   std::vector<double> evaluate(const ParticleSystem& sys, long step);
-  std::vector<NodalForces> with(const std::vector<NodalForces>& fluid,
-                                std::span<const double> contact) const;
+  /// The fluid's loads plus the contact forces (kept in loaded_, whose storage each step reuses).
+  const std::vector<NodalForces>& with(const std::vector<NodalForces>& fluid,
+                                       std::span<const double> contact);
 
   const CoupledScene& scene_;
   LoadSettings spreading_;
@@ -65,6 +66,11 @@ class ContactLoads {
   std::vector<long> offset_;  ///< first entry of each particle in the flat vector
   coupling::protocol::InterfaceIteration iteration_;
   std::vector<NodalForces> forces_;
+  // Storage kept between steps (the shapes do not change): the state at t, the loads of an
+  // iterate and the contact forces it used.
+  ParticleSystem start_;
+  std::vector<NodalForces> loaded_;
+  std::vector<double> used_;
   // Figures for the summary (one trivially copyable block: a checkpoint saves it whole).
   struct Figures {
     long steps = 0, steps_with_links = 0, iterations = 0, iterations_max = 0, unconverged = 0;

@@ -28,16 +28,16 @@ std::optional<NumericalInstability> volume_loss(std::span<const ParticleRow> row
 std::optional<NumericalInstability> broken_state(const CoupledScene& scene, const GuardSettings& g,
                                                  long step, long last_good_step) {
   const ParticleSystem& sys = scene.system;
+  const std::vector<ParticleSystem::StateCheck> checks = sys.check_state();
   for (long q = 0; q < sys.size(); ++q) {
-    const double e = sys.strain_energy(q) + sys.kinetic_energy(q);
-    if (!std::isfinite(e) || !sys.pose(q).centre.allFinite())
+    const ParticleSystem::StateCheck& k = checks[std::size_t(q)];
+    if (!k.finite)
       return NumericalInstability(
-          "non-finite energy", step, "particle " + std::to_string(q),
+          "non-finite state", step, "particle " + std::to_string(q),
           "the solid state is no longer finite; last good state written for step " +
               std::to_string(last_good_step));
-    const Eigen::VectorXd xb = sys.body_displacement(q);
     const double size = sys.fe_type(q) ? sys.fe_type(q)->frame_fit().rms_radius() : 1.0;
-    if (xb.size() && xb.cwiseAbs().maxCoeff() > g.max_deformation * size)
+    if (k.max_displacement > g.max_deformation * size)
       return NumericalInstability(
           "deformation too large", step, "particle " + std::to_string(q),
           "a body-frame displacement exceeds solid.max_deformation times the particle's "

@@ -1,7 +1,9 @@
 // The coupled solid's blow-up checks (a diagnosed stop, exit 3, never a silent NaN):
 //  * "volume loss": a membrane's enclosed volume left 1 +- solid.volume_tolerance of its start
 //    (the coupling is unstable or the membrane leaks);
-//  * "non-finite energy": a particle's strain + kinetic energy or centre is no longer finite;
+//  * "non-finite state": a particle's displacements, velocities, accelerations, pose or momenta
+//    are no longer finite (checked every step, in one sweep of the state blocks: the energies
+//    would need a sparse product per particle);
 //  * "deformation too large": a body-frame displacement beyond solid.max_deformation times the
 //    particle's rms radius (the small-deformation model of section 2.2 no longer holds).
 // Each returns the instability instead of throwing it, so the caller decides which state to keep.

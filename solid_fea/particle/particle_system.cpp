@@ -435,6 +435,48 @@ Eigen::Matrix3Xd ParticleSystem::velocities(long p) const {
   return u;
 }
 
+std::vector<ParticleSystem::StateCheck> ParticleSystem::check_state() const {
+  std::vector<StateCheck> out(particles_.size());
+  auto finite3 = [](const Vec3& a) { return a.allFinite(); };
+  for (std::size_t g = 0; g < fe_.size(); ++g) {
+    const FeGroup& G = fe_[g];
+    const std::vector<long>& ids = fe_ids_[g];
+    const long P = static_cast<long>(ids.size());
+    std::vector<double> xmax(std::size_t(P), 0.0);
+    // A NaN anywhere in a column turns its sum NaN (and an Inf, Inf or NaN): one flag per column.
+    std::vector<double> sum(std::size_t(P), 0.0);
+    for (const RowBlock* b : {&G.state.x, &G.state.v, &G.state.a})
+      for (long r = 0; r < b->rows(); ++r) {
+        const double* row = b->data() + r * b->cols();
+        for (long c = 0; c < P; ++c) sum[std::size_t(c)] += row[c] * 0.0;
+      }
+    for (long r = 0; r < G.state.x.rows(); ++r) {
+      const double* row = G.state.x.data() + r * G.state.x.cols();
+      for (long c = 0; c < P; ++c)
+        xmax[std::size_t(c)] = std::max(xmax[std::size_t(c)], std::abs(row[c]));
+    }
+    for (long c = 0; c < P; ++c) {
+      StateCheck& k = out[std::size_t(ids[std::size_t(c)])];
+      k.finite = sum[std::size_t(c)] == 0.0 && G.poses[std::size_t(c)].centre.allFinite() &&
+                 G.poses[std::size_t(c)].rotation.allFinite() &&
+                 finite3(G.rigid[std::size_t(c)].momentum) &&
+                 finite3(G.rigid[std::size_t(c)].angular_momentum);
+      k.max_displacement = xmax[std::size_t(c)];
+    }
+  }
+  for (std::size_t g = 0; g < rigid_.size(); ++g) {
+    const RigidGroup& G = rigid_[g];
+    const std::vector<long>& ids = rigid_ids_[g];
+    for (std::size_t c = 0; c < ids.size(); ++c) {
+      StateCheck& k = out[std::size_t(ids[c])];
+      k.finite = G.poses[c].centre.allFinite() && G.poses[c].rotation.allFinite() &&
+                 finite3(G.velocity[c]) && finite3(G.angular_momentum[c]) &&
+                 (G.s.empty() || (std::isfinite(G.s[c]) && std::isfinite(G.sdot[c])));
+    }
+  }
+  return out;
+}
+
 Eigen::VectorXd ParticleSystem::body_displacement(long p) const {
   const Slot& s = particles_.at(p);
   if (!s.fe) return {};

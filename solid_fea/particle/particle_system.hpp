@@ -146,6 +146,17 @@ class ParticleSystem {
       long p) const;  ///< x' K x / 2 in the body frame (rigid: 0, tethered: k s^2 / 2)
   const FeParticleType* fe_type(long p) const;
 
+  /// Per particle: whether the evolving state is finite (FE displacements, velocities and
+  /// accelerations, frame pose and momenta; rigid pose, velocity and momenta) and the largest
+  /// |body-frame displacement| of any DOF (FE; 0 for rigid). One sweep per FE group along its
+  /// row-major blocks: the per-particle accessors each read a column, a stride of the group's
+  /// particle count, so a guard that asks every particle every step must not use them.
+  struct StateCheck {
+    bool finite = true;
+    double max_displacement = 0;
+  };
+  std::vector<StateCheck> check_state() const;
+
   /// Body-frame state of an FE particle (DOF layout of its model), for studies and tests.
   Eigen::VectorXd body_displacement(long p) const;
   void set_body_state(long p, const Eigen::VectorXd& x, const Eigen::VectorXd& v);
