@@ -5,7 +5,8 @@ file(GLOB_RECURSE LBFEA_COUPLING_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/channel/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/errors/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/wire/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/endpoint/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/interface/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/interface/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/contact/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/units/*.cpp)
 add_library(lbfea_coupling STATIC ${LBFEA_COUPLING_SOURCES})
 add_library(lbfea::coupling ALIAS lbfea_coupling)
 target_include_directories(lbfea_coupling PUBLIC ${PROJECT_SOURCE_DIR})

@@ -8,6 +8,7 @@
 #include "coupling_protocol/endpoint/synthetic.hpp"
 #include "coupling_protocol/run/run.hpp"
 #include "solid_fea/app/solid_case.hpp"
+#include "solid_fea/coupled/coupled_case.hpp"
 
 int main(int argc, char** argv) {
   using namespace lbfea;
@@ -16,11 +17,13 @@ int main(int argc, char** argv) {
   coupling::SolverInfo info{
       "lbfea-solid",
       "linear finite-element particle solver (shells, tetrahedra, rigid bodies; Newmark)",
-      std::move(schema), [](const coupling::Case& c) {
+      std::move(schema),
+      [](const coupling::Case& c) {
         // A synthetic scene carries no physics: only the schema applies to it.
         if (!c.has("coupling.synthetic")) solid::check_solid_case(c);
         coupling::protocol::check_coupling(c);
-      }};
+      },
+      [](coupling::Case& c) { c.annotate("solid", solid::dimensionless_report(c)); }};
   return coupling::run_solver_main(argc, argv, std::move(info), [](coupling::RunContext& ctx) {
     if (ctx.c.has("coupling.synthetic")) return coupling::protocol::run_synthetic_solid(ctx);
     return solid::run_solid(ctx);

@@ -7,6 +7,8 @@
 
 #include <toml.hpp>
 
+#include "coupling_protocol/units/lattice_units.hpp"
+
 namespace lbfea::coupling {
 
 namespace {
@@ -116,6 +118,13 @@ std::string toml_kind(const toml::value& v) {
 std::string toml_text(const toml::value& v) {
   if (v.is_string()) return quote(v.as_string().str);
   if (v.is_floating()) return format_real(v.as_floating());
+  if (v.is_array() && std::none_of(v.as_array().begin(), v.as_array().end(),
+                                   [](const toml::value& e) { return e.is_table(); })) {
+    std::string s = "[";  // on one line, whatever toml11 would wrap
+    for (std::size_t i = 0; i < v.as_array().size(); ++i)
+      s += (i ? ", " : "") + toml_text(v.as_array()[i]);
+    return s + "]";
+  }
   std::ostringstream os;
   os << v;
   std::string s = os.str();
@@ -224,7 +233,38 @@ struct Override {
   std::string key;      // "tau"
   std::string raw;      // "0.9"
   bool used = false;
+  std::string where;  // for a value derived from [units] (fluid.tau from units.dt): what cites it
 };
+
+/// A TOML value as text, its floats written shortest-round-trip (what lattice_value returns).
+std::string value_text(const toml::value& v) {
+  if (v.is_floating()) return format_real(v.as_floating());
+  if (v.is_array()) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.as_array().size(); ++i)
+      s += (i ? ", " : "") + value_text(v.as_array()[i]);
+    return s + "]";
+  }
+  return toml::format(v);
+}
+
+/// Replaces every string of `v` (or of its elements) that parses as a quantity by its lattice
+/// value. A string that does not parse stays (the key's owner reports it).
+toml::value to_lattice_loosely(const toml::value& v, const units::Scales& sc) {
+  if (v.is_string()) {
+    try {
+      return toml::value(sc.to_lattice(units::parse_quantity(v.as_string().str)));
+    } catch (const std::invalid_argument&) {
+      return v;
+    }
+  }
+  if (v.is_array()) {
+    toml::array out;
+    for (const auto& e : v.as_array()) out.push_back(to_lattice_loosely(e, sc));
+    return toml::value(out);
+  }
+  return v;
+}
 
 }  // namespace
 
@@ -318,6 +358,10 @@ KeySpec& KeySpec::help(std::string text) {
   help_ = std::move(text);
   return *this;
 }
+KeySpec& KeySpec::dimension(units::Dimension d) {
+  dimension_ = d;
+  return *this;
+}
 
 std::string KeySpec::allowed() const {
   std::string s = type_name(type_);
@@ -329,6 +373,9 @@ std::string KeySpec::allowed() const {
     s += ", one of";
     for (std::size_t i = 0; i < choices_.size(); ++i) s += (i ? ", " : " ") + quote(choices_[i]);
   }
+  if (dimension_)
+    s += " (lattice units), or with physical [units] " + units::describe(*dimension_) +
+         " as a string with a unit, e.g. \"1 " + units::example_unit(*dimension_) + "\"";
   return s;
 }
 
@@ -434,10 +481,46 @@ Schema Schema::with_common_sections() {
       .def(0)
       .at_least(0)
       .help("steps between field outputs; 0 = final state only");
-  auto& units = s.section("units", "scales for reporting in SI; solvers work in lattice units");
-  units.real("dx_m").def(1.0).greater_than(0).help("metres per lattice spacing");
-  units.real("dt_s").def(1.0).greater_than(0).help("seconds per lattice time step");
-  units.real("rho_kg_m3").def(1.0).greater_than(0).help("kg/m^3 per lattice density unit");
+  auto& units = s.section(
+      "units",
+      "physical scales (docs/units.md): values with units are converted to lattice units, the "
+      "solvers' units");
+  units.real("dx_m").def(1.0).greater_than(0).help(
+      "metres per lattice spacing (reporting; derived from dx or reference_length when given)");
+  units.real("dt_s").def(1.0).greater_than(0).help(
+      "seconds per lattice time step (reporting; derived from viscosity or dt when given)");
+  units.real("rho_kg_m3")
+      .def(1.0)
+      .greater_than(0)
+      .help("kg/m^3 per lattice density unit (reporting; derived from density when physical)");
+  units.string("dx").def("").help(
+      "physical lattice spacing, e.g. \"0.325 um\"; with viscosity or dt it makes the case "
+      "physical: any dimensioned key may then be written with a unit");
+  units.string("reference_length")
+      .def("")
+      .help("instead of dx: a physical length, e.g. the cell diameter \"7.8 um\" ...");
+  units.real("reference_lattice_length")
+      .def(0.0)
+      .at_least(0.0)
+      .help("... and the lattice units it spans, e.g. 24: dx = reference_length / this");
+  units.string("viscosity")
+      .def("")
+      .help(
+          "the suspending fluid's dynamic viscosity mu, e.g. \"1.2 cP\"; with fluid.tau it fixes "
+          "dt "
+          "= (tau - 1/2)/3 dx^2 rho / mu");
+  units.string("density")
+      .def("1.025 g/cm^3")
+      .help(
+          "the suspending fluid's density rho (lattice density 1); default plasma's 1.025 g/cm^3");
+  units.string("dt").def("").help(
+      "instead of fluid.tau: the physical time step; tau = 1/2 + 3 (mu / rho) dt / dx^2");
+  units.real("max_mach")
+      .def(0.1)
+      .greater_than(0.0)
+      .help(
+          "physical cases: largest Mach number max|u_boundary| / c_s accepted (compressibility "
+          "error ~ Ma^2)");
   return s;
 }
 
@@ -489,6 +572,12 @@ const std::vector<double>& CaseTable::reals(const std::string& key) const {
 }
 const std::vector<std::int64_t>& CaseTable::integers(const std::string& key) const {
   return entry(key, ValueType::IntegerArray).value.integers;
+}
+const std::string& CaseTable::physical(const std::string& key) const {
+  auto it = entries_.find(key);
+  if (it == entries_.end())
+    throw std::logic_error("case key " + section_ + "." + key + " is not in the schema");
+  return it->second.physical;
 }
 const std::vector<std::string>& CaseTable::strings(const std::string& key) const {
   return entry(key, ValueType::StringArray).value.strings;
@@ -603,6 +692,8 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
 
   Case result;
   result.path_ = path;
+  // Foreign plain sections' values, converted to lattice units once the scales are known.
+  std::vector<std::pair<std::string, toml::value>> foreign_raw;
 
   // Top-level names: only tables (sections) are allowed, each known.
   if (!root.is_table())
@@ -616,7 +707,7 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
       for (const auto& [key, value] : v.as_table())
         if (!value.is_table() &&
             !(value.is_array() && !value.as_array().empty() && value.as_array()[0].is_table()))
-          result.foreign_[name + "." + key] = toml::format(value);
+          foreign_raw.emplace_back(name + "." + key, value);
     if (!v.is_table() &&
         !(v.is_array() && !v.as_array().empty() && v.as_array().front().is_table())) {
       problems.push_back(
@@ -648,6 +739,53 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
       cur = &it->second;
     }
     return cur;
+  };
+
+  // The scales of [units] (resolved before any other section is validated, below).
+  units::Scales scales;
+  // A dimensioned key given as a string with a unit (or an array with such strings): the value in
+  // lattice units, or nullopt with `why`; `physical` gets the input's text. Values without strings
+  // pass unchanged.
+  auto from_physical = [&](const toml::value& v, const KeySpec& k, const std::string& dotted,
+                           std::string& why, std::string& physical) -> std::optional<toml::value> {
+    const bool has_string =
+        v.is_string() || (v.is_array() && std::any_of(v.as_array().begin(), v.as_array().end(),
+                                                      [](const auto& e) { return e.is_string(); }));
+    if (!k.dimension() || !has_string) return v;
+    const units::Dimension want = *k.dimension();
+    const std::string example = "\"1 " + units::example_unit(want) + "\"";
+    if (!scales.physical) {
+      why =
+          "has a unit but [units] sets no physical scale; give units.dx (or "
+          "units.reference_length) with units.viscosity (or units.dt), or write " +
+          dotted + " in lattice units as a plain number";
+      return std::nullopt;
+    }
+    auto one = [&](const toml::value& e) -> std::optional<toml::value> {
+      if (!e.is_string()) return e;
+      units::Quantity q;
+      try {
+        q = units::parse_quantity(e.as_string().str);
+      } catch (const std::invalid_argument& ex) {
+        why = std::string("is not a value with a unit: ") + ex.what();
+        return std::nullopt;
+      }
+      if (!(q.dim == want)) {
+        why = "is " + units::describe(q.dim) + ", but " + dotted + " is " + units::describe(want) +
+              "; write it in " + units::example_unit(want) + ", e.g. " + example;
+        return std::nullopt;
+      }
+      return toml::value(scales.to_lattice(q));
+    };
+    physical = toml_text(v);
+    if (v.is_string()) return one(v);
+    toml::array out;
+    for (const auto& e : v.as_array()) {
+      auto c = one(e);
+      if (!c) return std::nullopt;
+      out.push_back(*c);
+    }
+    return toml::value(out);
   };
 
   // `entry` is the index within a repeated section, -1 for a plain one.
@@ -698,8 +836,9 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
       std::size_t line = 0;
       std::optional<Value> value;
       std::string shown;
+      const std::string dotted = spec.name() + "." + k.name();
       if (ov != nullptr) {
-        e.where = "--set " + ov->text;
+        e.where = ov->where.empty() ? "--set " + ov->text : ov->where;
         toml::value parsed;
         bool ok = false;
         try {
@@ -709,8 +848,8 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
         } catch (const std::exception&) {
           ok = false;
         }
-        if (!ok && (k.type() == ValueType::String)) {
-          parsed = toml::value(ov->raw);  // a bare word for a string key
+        if (!ok && (k.type() == ValueType::String || k.dimension())) {
+          parsed = toml::value(ov->raw);  // a bare word for a string key, or a value with a unit
           ok = true;
         }
         if (!ok) {
@@ -718,13 +857,15 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
                                      "." + k.name() + " must be " + k.allowed()});
           continue;
         }
-        value = convert(parsed, k.type(), why);
         shown = toml_text(parsed);
+        if (auto lattice = from_physical(parsed, k, dotted, why, e.physical))
+          value = convert(*lattice, k.type(), why);
       } else if (given != nullptr) {
         line = line_of(*given);
         e.where = here(line);
-        value = convert(*given, k.type(), why);
         shown = toml_text(*given);
+        if (auto lattice = from_physical(*given, k, dotted, why, e.physical))
+          value = convert(*lattice, k.type(), why);
       } else if (k.default_value()) {
         e.where = file + " (default)";
         value = *k.default_value();
@@ -767,10 +908,193 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
       const auto& e = t.entries_.at(name);
       resolved << name << " = " << format_value(e.value);
       const auto* k = spec.find(name);
-      if (k && !k->help_text().empty()) resolved << "  # " << k->help_text();
+      std::string comment;
+      if (!e.physical.empty()) comment = "from " + e.physical;
+      if (k && !k->help_text().empty()) comment += (comment.empty() ? "" : "; ") + k->help_text();
+      if (!comment.empty()) resolved << "  # " << comment;
       resolved << "\n";
     }
+    result.section_ends_.emplace_back(spec.name(), std::size_t(resolved.tellp()));
   };
+
+  // The scales from [units]: the physical ones (dx or reference_length, viscosity and/or dt,
+  // density) when any is given, else dx_m, dt_s, rho_kg_m3 as they are (reporting only).
+  // docs/units.md has the relations.
+  std::vector<std::string> units_notes;
+  auto resolve_scales = [&](CaseTable& u) {
+    bool bad = false;
+    auto fail = [&](const std::string& key, const std::string& text) {
+      problems.push_back({0, u.where(key) + ": " + text});
+      bad = true;
+    };
+    auto quantity = [&](const char* key, units::Dimension want) -> std::optional<units::Quantity> {
+      const std::string& v = u.string(key);
+      if (v.empty()) return std::nullopt;
+      try {
+        auto q = units::parse_quantity(v);
+        if (q.dim == want) return q;
+        fail(key, std::string("units.") + key + " = " + quote(v) + " is " + units::describe(q.dim) +
+                      "; it must be " + units::describe(want) + ", e.g. \"1 " +
+                      units::example_unit(want) + "\"");
+      } catch (const std::invalid_argument& e) {
+        fail(key, std::string("units.") + key + " = " + quote(v) +
+                      " is not a value with a unit: " + e.what());
+      }
+      return std::nullopt;
+    };
+    const auto dx_q = quantity("dx", units::dim::Length);
+    const auto ref_q = quantity("reference_length", units::dim::Length);
+    const auto mu_q = quantity("viscosity", units::dim::Viscosity);
+    const auto rho_q = quantity("density", units::dim::Density);
+    const auto dt_q = quantity("dt", units::dim::Time);
+    const bool any = !u.string("dx").empty() || !u.string("reference_length").empty() ||
+                     !u.string("viscosity").empty() || !u.string("dt").empty() ||
+                     u.real("reference_lattice_length") > 0.0;
+    if (!any) {
+      scales = {u.real("dx_m"), u.real("dt_s"), u.real("rho_kg_m3"), false};
+      return;
+    }
+    if (bad) return;
+    const double ref_n = u.real("reference_lattice_length");
+    if (dx_q && ref_q)
+      fail("reference_length",
+           "units.dx and units.reference_length both set the length scale; give one of them");
+    if (ref_q && !(ref_n > 0.0))
+      fail("reference_length", "units.reference_length = " + quote(u.string("reference_length")) +
+                                   " needs units.reference_lattice_length, the lattice units it "
+                                   "spans (e.g. 24 for a 7.8 um cell)");
+    if (!ref_q && ref_n > 0.0)
+      fail("reference_lattice_length",
+           "units.reference_lattice_length = " + format_real(ref_n) +
+               " needs units.reference_length, the physical length it spans (e.g. \"7.8 um\")");
+    if (!dx_q && !ref_q && !bad)
+      fail(mu_q ? "viscosity" : "dt",
+           "physical [units] need a length scale: give units.dx (e.g. \"0.325 um\") or "
+           "units.reference_length with units.reference_lattice_length");
+    if (dx_q && !mu_q && !dt_q)
+      fail("dx", "units.dx = " + quote(u.string("dx")) +
+                     " sets a length but no time scale; add units.viscosity (the suspending "
+                     "fluid's dynamic viscosity, with fluid.tau) or units.dt");
+    if (ref_q && !mu_q && !dt_q)
+      fail("reference_length",
+           "units.reference_length sets a length but no time scale; add "
+           "units.viscosity (with fluid.tau) or units.dt");
+    if (!rho_q && !bad)
+      fail("density", "physical [units] need the fluid's density, e.g. \"1.025 g/cm^3\"");
+    if (bad) return;
+    const double dx = dx_q ? dx_q->si : ref_q->si / ref_n;
+    const double rho = rho_q->si;
+    const double nu_si = mu_q ? mu_q->si / rho : 0.0;  // kinematic, m^2/s
+    // fluid.tau as the fluid will see it: --set, the file, or the fluid's default.
+    double tau = units::fluid_defaults::tau;
+    std::string tau_where;
+    for (const auto& o : ovs)
+      if (o.section == "fluid" && o.key == "tau" && o.index < 0) {
+        try {
+          std::istringstream is("v = " + o.raw);
+          const auto v = toml::parse(is, "--set").as_table().at("v");
+          if (v.is_floating() || v.is_integer()) {
+            tau = v.is_floating() ? v.as_floating() : double(v.as_integer());
+            tau_where = "--set " + o.text;
+          }
+        } catch (const std::exception&) {
+        }
+      }
+    if (tau_where.empty())
+      if (const toml::value* f = find_table("fluid"); f && f->is_table()) {
+        auto it = f->as_table().find("tau");
+        if (it != f->as_table().end() && (it->second.is_floating() || it->second.is_integer())) {
+          tau =
+              it->second.is_floating() ? it->second.as_floating() : double(it->second.as_integer());
+          tau_where = here(line_of(it->second));
+        }
+      }
+    const bool has_fluid = find_table("fluid") != nullptr;
+    double dt = 0.0;
+    if (dt_q && mu_q) {
+      // dt fixes tau: nu_lattice = nu dt / dx^2.
+      dt = dt_q->si;
+      const double tau_dt = units::relaxation_time(nu_si * dt / (dx * dx));
+      if (!(tau_dt > 0.5)) {
+        fail("dt", "units.dt = " + quote(u.string("dt")) +
+                       " with units.viscosity and dx = " + format_real(dx) +
+                       " m gives fluid.tau = 1/2 + 3 (mu/rho) dt / dx^2 = " + format_real(tau_dt) +
+                       ", not above 1/2 (no positive lattice viscosity); give a larger units.dt "
+                       "or a smaller dx");
+        return;
+      }
+      if (!tau_where.empty()) {
+        if (std::abs(tau - tau_dt) > 1e-9 * tau_dt)
+          fail("dt", "units.dt = " + quote(u.string("dt")) +
+                         " gives fluid.tau = " + format_real(tau_dt) + " but " + tau_where +
+                         " sets fluid.tau = " + format_real(tau) +
+                         "; give units.dt or fluid.tau, not both");
+      } else if (has_fluid) {
+        Override o;
+        o.section = "fluid";
+        o.key = "tau";
+        o.raw = format_real(tau_dt);
+        o.text = "fluid.tau=" + o.raw;
+        o.where = u.where("dt") + " (fluid.tau derived from units.dt)";
+        ovs.push_back(o);
+      }
+      tau = tau_dt;
+    } else if (mu_q) {
+      // tau fixes dt: dt = nu_lattice(tau) dx^2 / nu.
+      if (!(tau > 0.5)) {
+        fail("viscosity", "units.viscosity = " + quote(u.string("viscosity")) +
+                              " fixes dt = (tau - 1/2)/3 dx^2 rho / mu, which needs fluid.tau > "
+                              "1/2, but " +
+                              (tau_where.empty() ? "the default" : tau_where) +
+                              " gives tau = " + format_real(tau) + "; raise fluid.tau");
+        return;
+      }
+      dt = units::kinematic_viscosity(tau) * dx * dx / nu_si;
+    } else {
+      dt = dt_q->si;
+    }
+    // The reporting keys: derived unless given, and then they must agree.
+    for (auto [key, value] :
+         {std::pair{"dx_m", dx}, std::pair{"dt_s", dt}, std::pair{"rho_kg_m3", rho}}) {
+      auto& e = u.entries_.at(key);
+      if (e.given && std::abs(e.value.real - value) > 1e-9 * value) {
+        fail(key, std::string("units.") + key + " = " + format_real(e.value.real) +
+                      " disagrees with the physical [units], which give " + format_real(value) +
+                      "; remove units." + key + " or make the two agree");
+        continue;
+      }
+      e.value.real = value;
+      if (!e.given) e.where = file + " (derived from the physical [units])";
+      e.given = true;
+    }
+    if (bad) return;
+    scales = {dx, dt, rho, true};
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "physical scales: dx = %.6g m, dt = %.6g s, mass unit rho dx^3 = %.6g kg "
+                  "(rho = %.6g kg/m^3); velocity unit dx/dt = %.6g m/s",
+                  dx, dt, scales.mass_kg(), rho, dx / dt);
+    units_notes.push_back(buf);
+    if (has_fluid) {
+      const double nu_lat = units::kinematic_viscosity(tau);
+      std::snprintf(buf, sizeof buf,
+                    "fluid: tau = %.6g, nu = (tau - 1/2)/3 = %.6g lattice = %.6g m^2/s, mu = %.6g "
+                    "Pa s = %.6g cP",
+                    tau, nu_lat, nu_lat * dx * dx / dt, rho * nu_lat * dx * dx / dt,
+                    1e3 * rho * nu_lat * dx * dx / dt);
+      units_notes.push_back(buf);
+    }
+  };
+
+  // [units] first: its scales convert the other sections' values with units.
+  std::optional<CaseTable> units_table;
+  if (const SectionSchema* us = schema.find("units")) {
+    const toml::value* tv = find_table("units");
+    if (tv == nullptr || tv->is_table()) {
+      units_table = validate_table(*us, tv, tv ? line_of(*tv) : 0, -1);
+      resolve_scales(*units_table);
+    }
+  }
 
   for (const auto& spec : schema.sections()) {
     const toml::value* tv = find_table(spec.name());
@@ -804,6 +1128,15 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
                                             spec.name() + "]"});
       continue;
     }
+    if (units_table && spec.name() == "units") {
+      emit(spec, *units_table, false);
+      if (!units_notes.empty()) {
+        for (const auto& n : units_notes) resolved << "# " << n << "\n";
+        result.section_ends_.back().second = std::size_t(resolved.tellp());
+      }
+      result.tables_[spec.name()] = std::move(*units_table);
+      continue;
+    }
     if (tv == nullptr && !spec.is_required() && !overridden) continue;
     if (tv == nullptr && spec.is_required()) {
       bool all_defaulted =
@@ -820,13 +1153,28 @@ Case Case::load(const std::filesystem::path& path, const Schema& schema,
     result.tables_[spec.name()] = std::move(t);
   }
 
+  for (const auto& [key, value] : foreign_raw)
+    result.foreign_[key] =
+        scales.physical ? value_text(to_lattice_loosely(value, scales)) : toml::format(value);
+  result.scales_ = scales;
   // --set on a foreign plain section overrides what foreign_value() reports (its owner applies it
   // too).
   for (const auto& o : ovs)
     if (!o.used && o.index < 0 &&
         std::find(schema.foreign_sections().begin(), schema.foreign_sections().end(), o.section) !=
             schema.foreign_sections().end())
-      result.foreign_[o.section + "." + o.key] = o.raw;
+      result.foreign_[o.section + "." + o.key] =
+          scales.physical ? value_text(to_lattice_loosely(
+                                [&] {
+                                  try {
+                                    std::istringstream is("v = " + o.raw);
+                                    return toml::parse(is, "--set").as_table().at("v");
+                                  } catch (const std::exception&) {
+                                    return toml::value(o.raw);
+                                  }
+                                }(),
+                                scales))
+                          : o.raw;
   for (const auto& o : ovs) {
     if (o.used) continue;
     const auto* spec = schema.find(o.section);
@@ -877,6 +1225,30 @@ std::optional<std::string> Case::foreign_value(const std::string& dotted) const 
   auto it = foreign_.find(dotted);
   if (it == foreign_.end()) return std::nullopt;
   return it->second;
+}
+
+std::optional<std::string> Case::lattice_value(const std::string& dotted) const {
+  const auto dot = dotted.rfind('.');
+  if (dot != std::string::npos) {
+    auto t = tables_.find(dotted.substr(0, dot));
+    if (t != tables_.end()) {
+      auto e = t->second.entries_.find(dotted.substr(dot + 1));
+      if (e != t->second.entries_.end()) return format_value(e->second.value);
+    }
+  }
+  return foreign_value(dotted);
+}
+
+void Case::annotate(const std::string& section, const std::vector<std::string>& lines) {
+  auto it = std::find_if(section_ends_.rbegin(), section_ends_.rend(),
+                         [&](const auto& s) { return s.first == section; });
+  if (it == section_ends_.rend() || lines.empty()) return;
+  std::string text;
+  for (const auto& l : lines) text += "# " + l + "\n";
+  const std::size_t at = it->second;
+  resolved_.insert(at, text);
+  for (auto& s : section_ends_)
+    if (s.second >= at) s.second += text.size();
 }
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {

@@ -6,7 +6,13 @@
 // section name is an error with a "did you mean". Every error is an InputError whose message names
 // the file, line and key, the value, and what is allowed (exit status 2).
 //
-// Values are lattice units unless a key's name says otherwise (e.g. `shear_rate_si`).
+// Values are lattice units unless a key's name says otherwise (e.g. `shear_rate_si`). A key that
+// declares a physical dimension (KeySpec::dimension) may instead be written as a string with a
+// unit, e.g. `shear_rate = "1000 1/s"`, when [units] sets physical scales (units.dx or
+// units.reference_length, with units.viscosity or units.dt; docs/units.md): the loader converts it
+// to lattice units, so every solver reads lattice numbers, and the resolved case shows the
+// physical input next to the lattice value. A unit without physical scales, an unknown unit or one
+// of the wrong dimension is an InputError naming the key.
 // `--set section.key=value` overrides are parsed as TOML values and validated the same way; their
 // errors cite the override instead of a file line.
 #pragma once
@@ -21,6 +27,7 @@
 #include <vector>
 
 #include "coupling_protocol/errors/errors.hpp"
+#include "coupling_protocol/units/physical_units.hpp"
 
 namespace lbfea::coupling {
 
@@ -64,8 +71,11 @@ class KeySpec {
   KeySpec& choices(std::vector<std::string> allowed);
   KeySpec& length(std::size_t n);  ///< arrays: exact element count
   KeySpec& help(std::string text);
+  /// Real and real-array keys: the physical dimension, so the value may be given with a unit.
+  KeySpec& dimension(units::Dimension d);
 
   const std::string& name() const { return name_; }
+  const std::optional<units::Dimension>& dimension() const { return dimension_; }
   ValueType type() const { return type_; }
   const std::optional<Value>& default_value() const { return default_; }
   const std::string& help_text() const { return help_; }
@@ -84,6 +94,7 @@ class KeySpec {
   std::vector<std::string> choices_;
   std::optional<std::size_t> length_;
   std::string help_;
+  std::optional<units::Dimension> dimension_;
 };
 
 /// The keys of one section, e.g. "fluid" or "fluid.walls" (a nested TOML table).
@@ -153,8 +164,11 @@ class CaseTable {
   const std::vector<double>& reals(const std::string& key) const;
   const std::vector<std::int64_t>& integers(const std::string& key) const;
   const std::vector<std::string>& strings(const std::string& key) const;
-  /// True when the key was written in the file or given with --set (not a default).
+  /// True when the key was written in the file or given with --set (not a default), or derived
+  /// from physical [units] (units.dx_m, dt_s, rho_kg_m3; fluid.tau from units.dt).
   bool given(const std::string& key) const;
+  /// The physical input a key was converted from ("1000 1/s"), or empty.
+  const std::string& physical(const std::string& key) const;
   /// "cases/x.toml:14" or "--set fluid.tau=0.49" or "cases/x.toml (default)".
   std::string where(const std::string& key) const;
   /// An InputError for a cross-key check, formatted like the schema's own errors:
@@ -167,6 +181,7 @@ class CaseTable {
     Value value;
     std::string where;
     bool given = false;
+    std::string physical;  ///< the input with its unit, when converted to lattice units
   };
   const Entry& entry(const std::string& key, ValueType t) const;
   std::string section_;
@@ -198,6 +213,14 @@ class Case {
   /// A key of a foreign plain section ("fluid.tau") as TOML text, --set overrides applied; not
   /// validated here (its owner validates it). For a solver that needs one of its peer's scales.
   std::optional<std::string> foreign_value(const std::string& dotted) const;
+  /// A key of a plain section, owned (validated, defaults filled) or foreign (as foreign_value),
+  /// as TOML text in lattice units (unit strings converted); nullopt when absent.
+  std::optional<std::string> lattice_value(const std::string& dotted) const;
+  /// The scales [units] sets (defaults 1, `physical` false without physical inputs).
+  const units::Scales& scales() const { return scales_; }
+  /// Adds comment lines (each prefixed "# ") at the end of `section`'s block in resolved_toml(),
+  /// e.g. the dimensionless groups a solver derives; ignored when the section is not written.
+  void annotate(const std::string& section, const std::vector<std::string>& lines);
 
  private:
   std::filesystem::path path_;
@@ -206,6 +229,8 @@ class Case {
   std::vector<std::string> top_level_;
   std::string resolved_;
   std::map<std::string, std::string> foreign_;
+  units::Scales scales_;
+  std::vector<std::pair<std::string, std::size_t>> section_ends_;  ///< in resolved_, in order
 };
 
 /// Levenshtein distance, for "did you mean".

@@ -1,5 +1,7 @@
 #include "coupling_protocol/interface/flow_scales.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include <toml.hpp>
@@ -12,7 +14,7 @@ namespace {
 
 /// The value of a foreign key as TOML, or nullopt when absent.
 std::optional<toml::value> value_of(const Case& c, const std::string& key) {
-  auto text = c.foreign_value("fluid." + key);
+  auto text = c.lattice_value("fluid." + key);
   if (!text) return std::nullopt;
   try {
     std::istringstream in("v = " + *text);
@@ -43,9 +45,11 @@ FlowScales flow_scales(const Case& c) {
   };
   const double tau = real("tau", fd::tau);
   s.viscosity = units::dynamic_viscosity(tau);
-  const double tau_in = real("interior_tau", fd::interior_tau);
-  s.interior_viscosity = units::dynamic_viscosity(tau_in > 0.0 ? tau_in : tau,
-                                                  real("interior_density", fd::interior_density));
+  const double rho_in = real("interior_density", fd::interior_density);
+  const double tau_in = units::interior_relaxation_time(
+      real("interior_tau", fd::interior_tau), real("interior_viscosity", fd::interior_viscosity),
+      tau, rho_in);
+  s.interior_viscosity = units::dynamic_viscosity(tau_in, rho_in);
   for (auto [key, n] : {std::pair{"nx", &s.nx}, std::pair{"ny", &s.ny}, std::pair{"nz", &s.nz}}) {
     const auto v = value_of(c, key);
     *n = v ? long(number(*v, key)) : 0;
@@ -88,6 +92,24 @@ FlowScales flow_scales(const Case& c) {
     s.shear_rate = v ? number(*v, "shear_rate") : 0.0;
   }
   return s;
+}
+
+BoundarySpeed max_boundary_speed(const FlowScales& f) {
+  BoundarySpeed b;
+  auto offer = [&](double u, std::string key) {
+    if (u > b.speed) b = {u, std::move(key)};
+  };
+  static const char* faces[6] = {"x_low", "x_high", "y_low", "y_high", "z_low", "z_high"};
+  for (std::size_t k = 0; k < 6; ++k) {
+    const auto& w = f.wall_velocity[k];
+    offer(std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), std::string(faces[k]) + "_velocity");
+  }
+  if (f.lees_edwards) offer(std::abs(f.shear_rate) * double(f.ny) * 0.5, "shear_rate");
+  if (f.initial == "uniform") {
+    const auto& v = f.initial_velocity;
+    offer(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), "initial_velocity");
+  }
+  return b;
 }
 
 bool undisturbed_motion(const FlowScales& f, const std::array<double, 3>& x,

@@ -1,7 +1,8 @@
 // The scales of the flow a coupled case sets up, as the solid needs them for its nondimensional
 // keys and checks (solid.capillary_number, the stresslet and settling references): the dynamic
 // viscosity mu = rho0 (tau - 1/2) / 3 (rho0 = 1, lattice units), a membrane's interior viscosity
-// mu_in = rho_in (tau_in - 1/2) / 3 (fluid.interior_tau, fluid.interior_density) and the shear rate
+// mu_in = rho_in (tau_in - 1/2) / 3 (fluid.interior_tau or fluid.interior_viscosity,
+// fluid.interior_density) and the shear rate
 // of the box's moving y walls, (u_x(y_high) - u_x(y_low)) / ny. Read from the case's [fluid] table
 // with the fluid solver's defaults (units/lattice_units.hpp, which the fluid's schema uses too);
 // the fluid validates that table itself. This is the one place outside fluid_lbm that reads [fluid]
@@ -41,6 +42,15 @@ struct FlowScales {
 
 /// InputError when the case has no [fluid] table.
 FlowScales flow_scales(const Case& c);
+
+/// The fastest speed the boundaries impose (lattice units) and the fluid key that sets it: moving
+/// walls' |u|, Lees-Edwards faces' |gammadot| ny / 2 from the mid-plane, a uniform initial state's
+/// |u|; {0, ""} when none. Mach = speed / c_s.
+struct BoundarySpeed {
+  double speed = 0.0;
+  std::string key;  ///< "y_high_velocity", "shear_rate", "initial_velocity"
+};
+BoundarySpeed max_boundary_speed(const FlowScales& f);
 
 /// The undisturbed velocity of the fluid's initial state at x (the fluid's initial_field: rest,
 /// uniform, the Couette, Poiseuille and shear profiles in y, node i at i + 1/2) and half its

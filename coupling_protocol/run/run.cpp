@@ -12,6 +12,7 @@
 
 #include "coupling_protocol/checkpoint/checkpoint.hpp"
 #include "coupling_protocol/run/detail/common_options.hpp"
+#include "coupling_protocol/units/dimensionless.hpp"
 
 namespace lbfea::coupling {
 
@@ -210,6 +211,9 @@ int run_solver_main(int argc, char** argv, SolverInfo info, const RunBody& body)
   try {
     c = Case::load(opt.case_path, info.schema, opt.overrides);
     if (info.check) info.check(*c);
+    units::check_mach(*c);
+    c->annotate("units", units::flow_report(*c));
+    if (info.annotate) info.annotate(*c);
     // A coupled restart is checked before anything is written: the orchestrator asks each
     // solver to --check its checkpoint (role, case hash, checksum) before it opens the folder.
     if (opt.restart && !(c->file_has_top_level("fluid") && c->file_has_top_level("solid")))

@@ -140,6 +140,9 @@ struct SolverInfo {
   Schema schema;
   /// Extra cross-key checks after schema validation; throw via CaseTable::fail.
   std::function<void(const Case&)> check;
+  /// Optional: adds what the solver derives to the resolved case (Case::annotate), after the
+  /// checks; the [units] scales, Mach number and shear rate are added for every solver.
+  std::function<void(Case&)> annotate = {};
 };
 
 /// The standard main(): parse, validate, build the folder, run, report. Returns the exit status.

@@ -25,10 +25,20 @@ constexpr double relaxation_time(double nu) {
   return 0.5 + 3.0 * nu;
 }
 
+/// A membrane interior's relaxation time from the case's fluid.interior_tau (0 = not given) or
+/// fluid.interior_viscosity (dynamic, lattice units; 0 = not given; nu_in = mu_in / rho_in with
+/// fluid.interior_density), else the exterior tau. The fluid rejects a case that gives both.
+constexpr double interior_relaxation_time(double interior_tau, double interior_viscosity,
+                                          double tau, double interior_density = 1.0) {
+  if (interior_viscosity > 0.0) return relaxation_time(interior_viscosity / interior_density);
+  return interior_tau > 0.0 ? interior_tau : tau;
+}
+
 /// The fluid's defaults for the keys the solid reads ([fluid] in a coupled case).
 namespace fluid_defaults {
 inline constexpr double tau = 0.8;
-inline constexpr double interior_tau = 0.0;  ///< 0: a membrane's inside has the exterior tau
+inline constexpr double interior_tau = 0.0;        ///< 0: a membrane's inside has the exterior tau
+inline constexpr double interior_viscosity = 0.0;  ///< 0: from interior_tau
 inline constexpr double interior_density = 1.0;
 inline constexpr const char* face = "periodic";
 }  // namespace fluid_defaults

@@ -12,6 +12,7 @@
 #include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/endpoint/endpoint.hpp"
 #include "coupling_protocol/endpoint/participant.hpp"
+#include "coupling_protocol/units/lattice_units.hpp"
 #include "fluid_lbm/coupled/contact_guard.hpp"
 #include "fluid_lbm/coupled/link_traffic.hpp"
 #include "fluid_lbm/coupled/membrane_interiors.hpp"
@@ -164,7 +165,10 @@ void FluidParticipant::handshake() {
   wait_s_ += since(t0);
   k_ = scene_->substeps;
   const auto& ft = ctx_.c.table("fluid");
-  surfaces_.emplace(*scene_, ft.real("interior_tau") > 0.0 ? ft.real("interior_tau") : 0.0);
+  // 0 = the exterior tau; interior_viscosity (e.g. "6 cP") gives tau_in = 1/2 + 3 mu_in / rho_in.
+  surfaces_.emplace(*scene_, coupling::units::interior_relaxation_time(
+                                 ft.real("interior_tau"), ft.real("interior_viscosity"), 0.0,
+                                 ft.real("interior_density")));
   boundary_.emplace(setup_.params, surfaces_->specs());
   near_contact_ = coupling::contact::read_contact(ctx_.c).enabled;
   boundary_->allow_close_surfaces(near_contact_);

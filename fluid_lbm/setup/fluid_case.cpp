@@ -49,6 +49,7 @@ coupling::Schema fluid_schema() {
   f.reals("body_force")
       .def(std::vector<double>{0.0, 0.0, 0.0})
       .length(3)
+      .dimension(coupling::units::dim::ForceDensity)
       .help("uniform body force per unit volume (Guo forcing)");
   for (const char* n : kFaceKeys) {
     f.string(n)
@@ -58,10 +59,12 @@ coupling::Schema fluid_schema() {
     f.reals(std::string(n) + "_velocity")
         .def(std::vector<double>{0.0, 0.0, 0.0})
         .length(3)
+        .dimension(coupling::units::dim::Velocity)
         .help("velocity of a moving_wall face (tangential)");
   }
   f.real("shear_rate")
       .def(0.0)
+      .dimension(coupling::units::dim::Rate)
       .help(
           "lees_edwards faces: the imposed shear rate gammadot (lattice units); the image above "
           "moves at gammadot ny along x");
@@ -80,11 +83,13 @@ coupling::Schema fluid_schema() {
   f.reals("initial_velocity")
       .def(std::vector<double>{0.0, 0.0, 0.0})
       .length(3)
+      .dimension(coupling::units::dim::Velocity)
       .help("velocity of the uniform initial state");
   f.real("tg_u0")
       .def(0.01)
       .greater_than(0.0)
       .less_than(0.3, "the Mach number would be too high")
+      .dimension(coupling::units::dim::Velocity)
       .help("Taylor-Green velocity amplitude");
   f.string("analytic")
       .def("none")
@@ -117,6 +122,13 @@ coupling::Schema fluid_schema() {
       .help(
           "coupled membranes (capsules, cells): relaxation time inside; 0 = tau (e.g. 6 cP "
           "haemoglobin in 1.2 cP plasma)");
+  f.real("interior_viscosity")
+      .def(coupling::units::fluid_defaults::interior_viscosity)
+      .at_least(0.0)
+      .dimension(coupling::units::dim::Viscosity)
+      .help(
+          "coupled membranes: dynamic viscosity inside instead of interior_tau, e.g. \"6 cP\" "
+          "with physical [units]; tau_in = 1/2 + 3 mu_in / interior_density; 0 = not given");
   f.real("interior_density")
       .def(coupling::units::fluid_defaults::interior_density)
       .greater_than(0.0)
@@ -211,6 +223,9 @@ void check_lees_edwards(const coupling::Case& c) {
 
 void check_fluid_case(const coupling::Case& c) {
   const auto& f = c.table("fluid");
+  if (f.real("interior_tau") > 0.0 && f.real("interior_viscosity") > 0.0)
+    f.fail("interior_viscosity",
+           "and fluid.interior_tau both set the viscosity inside membranes; give one of them");
   check_fluid_memory(f, machine_memory_bytes());
   check_lees_edwards(c);
   check_particle_case(c);

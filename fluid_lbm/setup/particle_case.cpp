@@ -34,6 +34,7 @@ void add_particle_schema(coupling::Schema& schema) {
   p.real("radius")
       .required()
       .greater_than(1.0, "the particle would not cut enough links")
+      .dimension(coupling::units::dim::Length)
       .help("sphere radius (mesh vertices lie on it)");
   p.integer("mesh_level")
       .def(3)
@@ -52,7 +53,11 @@ void add_particle_schema(coupling::Schema& schema) {
       .help(
           "scale the mesh about its centre so that it encloses 4/3 pi R^3 (its nodes then lie "
           "just outside the sphere, its facets straddle it; the solid's meshes are fitted so)");
-  p.reals("centre").required().length(3).help("centre at t = 0 (node i sits at i + 1/2)");
+  p.reals("centre")
+      .required()
+      .length(3)
+      .dimension(coupling::units::dim::Length)
+      .help("centre at t = 0 (node i sits at i + 1/2)");
   p.string("motion")
       .def("fixed")
       .choices({"fixed", "prescribed"})
@@ -60,10 +65,12 @@ void add_particle_schema(coupling::Schema& schema) {
   p.reals("velocity")
       .def(std::vector<double>{0.0, 0.0, 0.0})
       .length(3)
+      .dimension(coupling::units::dim::Velocity)
       .help("prescribed translation");
   p.reals("angular_velocity")
       .def(std::vector<double>{0.0, 0.0, 0.0})
       .length(3)
+      .dimension(coupling::units::dim::Rate)
       .help("prescribed rotation about the centre");
   p.real("interior_tau")
       .def(0.0)

@@ -33,9 +33,14 @@ void add_solid_sections(coupling::Schema& schema) {
       .choices(words<Analysis>())
       .help(
           "transient: Newmark in time; static: K x = F with supports; modal: frequencies per type");
-  s.real("dt").def(1.0).greater_than(0).help(
-      "solid time step (lattice units); standalone runs only: a coupled case steps the solid every "
-      "coupling.solid_substeps lattice steps");
+  s.real("dt")
+      .def(1.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Time)
+      .help(
+          "solid time step (lattice units); standalone runs only: a coupled case steps the solid "
+          "every "
+          "coupling.solid_substeps lattice steps");
   s.real("newmark_beta")
       .def(0.25)
       .greater_than(0)
@@ -94,17 +99,31 @@ void add_solid_sections(coupling::Schema& schema) {
       .def(to_string(Shape::Sphere))
       .choices(words<Shape>())
       .help("built-in shape or Gmsh file");
-  t.real("radius").def(10.0).greater_than(0).help("sphere radius");
+  t.real("radius")
+      .def(10.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Length)
+      .help("sphere radius");
   t.reals("semi_axes")
       .def(std::vector<double>{4.0, 4.0, 1.1})
       .length(3)
+      .dimension(coupling::units::dim::Length)
       .help("ellipsoid semi-axes a, b, c");
   t.real("diameter")
       .def(24.0)
       .greater_than(0)
+      .dimension(coupling::units::dim::Length)
       .help("rbc: major diameter (the paper: 24 lattice units)");
-  t.real("side").def(20.0).greater_than(0).help("plate: side of the square");
-  t.real("l_fea").def(2.0).greater_than(0).help("target mean element edge length");
+  t.real("side")
+      .def(20.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Length)
+      .help("plate: side of the square");
+  t.real("l_fea")
+      .def(2.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Length)
+      .help("target mean element edge length");
   t.string("fit")
       .def("volume")
       .choices({"nodes", "volume"})
@@ -113,19 +132,36 @@ void add_solid_sections(coupling::Schema& schema) {
           "O(l_fea^2) short: 1.5 % at R = 10, l_fea = 2); volume = then scaled about its centre to "
           "enclose the analytic volume (what the fluid sees: buoyancy, drag, a capsule's volume)");
   t.string("gmsh_file").def("").help("shape gmsh: MSH 4.1 ASCII file, relative to the case file");
-  t.real("E").def(1.0).greater_than(0).help("Young's modulus");
+  t.real("E")
+      .def(1.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Stress)
+      .help("Young's modulus");
   t.real("nu")
       .def(0.3)
       .greater_than(-1)
       .less_than(0.5, "the material would not be elastic")
       .help("Poisson ratio");
-  t.real("rho").def(1.0).greater_than(0).help("density (mass per volume)");
-  t.real("thickness").def(0.1).greater_than(0).help("shell thickness");
+  t.real("rho")
+      .def(1.0)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Density)
+      .help("density (mass per volume)");
+  t.real("thickness")
+      .def(0.1)
+      .greater_than(0)
+      .dimension(coupling::units::dim::Length)
+      .help("shell thickness");
   t.real("membrane_shear_modulus")
       .def(0.0)
       .at_least(0)
+      .dimension(coupling::units::dim::Tension)
       .help("G_M (2D); with bending_stiffness replaces E and thickness (formulas.md)");
-  t.real("bending_stiffness").def(0.0).at_least(0).help("k_b; used with membrane_shear_modulus");
+  t.real("bending_stiffness")
+      .def(0.0)
+      .at_least(0)
+      .dimension(coupling::units::dim::Energy)
+      .help("k_b; used with membrane_shear_modulus");
   t.real("areal_mass").def(1.0).greater_than(0).help("oscillator: mass per unit plate area");
   t.real("areal_stiffness")
       .def(0.0)
@@ -140,27 +176,41 @@ void add_solid_sections(coupling::Schema& schema) {
   t.reals("damping_frequencies")
       .def(std::vector<double>{0.1, 1.0})
       .length(2)
+      .dimension(coupling::units::dim::Rate)
       .help("circular frequencies omega1, omega2 where the ratios apply");
 
   auto& p = schema.section("solid.particle", "one particle; repeat for several").repeated();
   p.string("type").required().help("name of a [[solid.type]]");
-  p.reals("position").def(std::vector<double>{0, 0, 0}).length(3).help("centre of mass");
+  p.reals("position")
+      .def(std::vector<double>{0, 0, 0})
+      .length(3)
+      .dimension(coupling::units::dim::Length)
+      .help("centre of mass");
   p.reals("rotation")
       .def(std::vector<double>{0, 0, 0})
       .length(3)
       .help("rotation vector of the body axes (rad)");
-  p.reals("velocity").def(std::vector<double>{0, 0, 0}).length(3).help("initial velocity");
+  p.reals("velocity")
+      .def(std::vector<double>{0, 0, 0})
+      .length(3)
+      .dimension(coupling::units::dim::Velocity)
+      .help("initial velocity");
   p.reals("angular_velocity")
       .def(std::vector<double>{0, 0, 0})
       .length(3)
+      .dimension(coupling::units::dim::Rate)
       .help("initial angular velocity");
 
   add_placement_sections(schema);
 
   auto& l = schema.section("solid.load", "prescribed loads of a standalone run").optional();
-  l.real("pressure").def(0.0).help("uniform internal pressure on every surface (> 0 inflates)");
+  l.real("pressure")
+      .def(0.0)
+      .dimension(coupling::units::dim::Stress)
+      .help("uniform internal pressure on every surface (> 0 inflates)");
   l.reals("history_times")
       .def(std::vector<double>{})
+      .dimension(coupling::units::dim::Time)
       .help("load factor history: times (increasing)");
   l.reals("history_values")
       .def(std::vector<double>{})
@@ -171,6 +221,7 @@ void add_solid_sections(coupling::Schema& schema) {
   l.reals("nodal_force")
       .def(std::vector<double>{0, 0, 0})
       .length(3)
+      .dimension(coupling::units::dim::Force)
       .help("force on each listed node (lab frame)");
 }
 

@@ -1,9 +1,12 @@
 #include "solid_fea/coupled/coupled_case.hpp"
 
+#include <algorithm>
+#include <cstdio>
 #include <string>
 
 #include "coupling_protocol/endpoint/coupling_section.hpp"
 #include "coupling_protocol/interface/flow_scales.hpp"
+#include "coupling_protocol/units/dimensionless.hpp"
 #include "solid_fea/coupled/contact_loads.hpp"
 #include "solid_fea/coupled/scene.hpp"
 #include "solid_fea/coupled/verification.hpp"
@@ -27,6 +30,7 @@ void add_coupled_keys(coupling::Schema& schema) {
   s.reals("gravity")
       .def(std::vector<double>{0.0, 0.0, 0.0})
       .length(3)
+      .dimension(coupling::units::dim::Acceleration)
       .help(
           "coupled: acceleration on the particles; solid and rigid ones feel it less the displaced "
           "fluid "
@@ -128,6 +132,59 @@ void check_coupled_case(const Case& c) {
   check_placement(c, flow.whole_box());
   check_contact_case(c, flow);
   if (const CoupledStudy* study = coupled_study(c)) study->check(c);
+}
+
+std::vector<std::string> dimensionless_report(const Case& c) {
+  namespace u = coupling::units;
+  if (!c.file_has_top_level("fluid") || c.has("coupling.synthetic")) return {};
+  const proto::FlowScales flow = proto::flow_scales(c);
+  const u::Scales& sc = c.scales();
+  const CaseTable& solid = c.table("solid");
+  const double Ca_set = solid.real("capillary_number");
+  std::vector<std::string> lines;
+  if (flow.shear_rate == 0.0) {
+    lines.push_back(
+        "dimensionless groups: no shear rate (Ca_G and Re_p need moving y walls or Lees-Edwards "
+        "faces)");
+    return lines;
+  }
+  auto fmt = [](const char* f, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return std::string(buf);
+  };
+  for (const auto& t : c.tables("solid.type")) {
+    const Shape shape = shape_of(t);
+    double a = 0.0;
+    const char* which = "";
+    if (shape == Shape::Sphere) a = t.real("radius"), which = "radius";
+    if (shape == Shape::Rbc) a = 0.5 * t.real("diameter"), which = "major radius D/2";
+    if (shape == Shape::Ellipsoid) {
+      const auto& ax = t.reals("semi_axes");
+      a = *std::max_element(ax.begin(), ax.end()), which = "largest semi-axis";
+    }
+    if (!(a > 0.0)) continue;  // a Gmsh shape or a plate: no radius from the case
+    const double re =
+        u::particle_reynolds_number(flow.density, std::abs(flow.shear_rate), a, flow.viscosity);
+    std::string line = "type " + t.string("name") + ": a = " + fmt("%.6g", a) + " (" + which + ")";
+    if (sc.physical) line += " = " + fmt("%.4g", sc.to_si(a, u::dim::Length) * 1e6) + " um";
+    line += ", Re_p = rho gammadot a^2 / mu = " + fmt("%.4g", re);
+    if (kind_of(t) == TypeKind::Shell) {
+      // G_S: the membrane modulus, else the shell's E t / (2 (1 + nu)).
+      const double G = t.real("membrane_shear_modulus") > 0.0
+                           ? t.real("membrane_shear_modulus")
+                           : t.real("E") * t.real("thickness") / (2.0 * (1.0 + t.real("nu")));
+      const double ca = Ca_set > 0.0
+                            ? Ca_set
+                            : u::capillary_number(flow.viscosity, std::abs(flow.shear_rate), a, G);
+      line += ", G_S = " + fmt("%.6g", G);
+      if (sc.physical) line += " = " + fmt("%.4g", sc.to_si(G, u::dim::Tension) * 1e3) + " dyn/cm";
+      line += ", Ca_G = mu gammadot a / G_S = " + fmt("%.4g", ca);
+      if (Ca_set > 0.0) line += " (set by solid.capillary_number)";
+    }
+    lines.push_back(line);
+  }
+  return lines;
 }
 
 }  // namespace lbfea::solid

@@ -13,5 +13,10 @@ namespace lbfea::solid {
 void add_coupled_keys(coupling::Schema& schema);
 /// Cross-key checks of a coupled case (InputError naming the key).
 void check_coupled_case(const coupling::Case& c);
+/// Comment lines for the resolved [solid]: per particle type its radius a (a sphere's radius, an
+/// RBC's major radius D/2, an ellipsoid's largest semi-axis), Re_p = rho gammadot a^2 / mu and, for
+/// shells, G_S and Ca_G = mu gammadot a / G_S (coupling_protocol/units/dimensionless.hpp); with
+/// physical [units] also in SI. Empty without [fluid].
+std::vector<std::string> dimensionless_report(const coupling::Case& c);
 
 }  // namespace lbfea::solid

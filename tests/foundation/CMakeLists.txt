@@ -1,4 +1,5 @@
 lbfea_add_test(foundation_case_file_test SOURCES case_file_test.cpp LIBS lbfea::coupling LABELS unit)
+lbfea_add_test(foundation_units_test SOURCES units_test.cpp LIBS lbfea::coupling LABELS unit)
 lbfea_add_test(foundation_io_test SOURCES io_test.cpp LIBS lbfea::coupling lbfea::hdf5 LABELS unit)
 add_test(NAME foundation.layout_boundaries
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_boundaries.sh ${PROJECT_SOURCE_DIR})

@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 #include "coupling_protocol/run/detail/common_options.hpp"
+#include "coupling_protocol/units/dimensionless.hpp"
 
 #include "coupling_protocol/channel/segment.hpp"
 #include "coupling_protocol/checkpoint/checkpoint.hpp"
@@ -246,6 +247,7 @@ int run_coupled(int argc, char** argv) {
   try {
     c = Case::load(case_path, schema, overrides);
     protocol::check_coupling(*c);
+    c->annotate("units", units::flow_report(*c));  // the fluid's --check applies max_mach
     if (!restart.empty()) restart_from = plan_restart(*c, restart, out, record);
   } catch (const InputError& e) {
     std::cerr << e.what() << '\n';
