@@ -187,6 +187,11 @@ std::string fmt(const char* f, double v) {
 
 }  // namespace
 
+Eigen::Matrix3Xd type_nodes(const CaseTable& type, const CaseTable& solid,
+                            const std::filesystem::path& case_dir) {
+  return shape_of_type(type, solid, case_dir).nodes;
+}
+
 std::vector<PlacedParticle> explicit_particles(const Case& c) {
   std::vector<PlacedParticle> out;
   long k = 0;

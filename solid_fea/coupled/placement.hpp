@@ -51,6 +51,11 @@ struct PlacedParticle {
 /// [[solid.particle]] and the CSV rows, in that order (InputError naming the CSV file and line).
 std::vector<PlacedParticle> explicit_particles(const coupling::Case& c);
 
+/// A type's mesh nodes as the particle system places them: centre of mass at the origin, rotation 0
+/// (the mesh the solver uses, volume fit included).
+Eigen::Matrix3Xd type_nodes(const coupling::CaseTable& type, const coupling::CaseTable& solid,
+                            const std::filesystem::path& case_dir);
+
 /// Whether the case asks for packing (a [[solid.population]]).
 bool has_populations(const coupling::Case& c);
 

@@ -132,21 +132,24 @@ CoupledScene build_scene(const Case& c, const proto::CouplingConfig& cfg,
 
 namespace {
 
-/// Why a particle of body half-extents `half` at x, rotation vector th, does not fit the box: the
-/// key ("type" or "position") and a message to follow "key = value"; an empty key when it fits.
-std::pair<std::string, std::string> misplacement(const Vec3& half, const Vec3& x, const Vec3& th,
-                                                 const proto::Region& box) {
+/// Why a particle whose nodes, turned by rotation vector th, span [lo, hi] about its centre x
+/// (world axes) does not fit the box: the key ("type" or "position") and a message to follow
+/// "key = value"; an empty key when it fits.
+std::pair<std::string, std::string> misplacement(const Eigen::Matrix3Xd& nodes, const Vec3& x,
+                                                 const Vec3& th, const proto::Region& box) {
   const long n[3] = {box.box[0], box.box[1], box.box[2]};
   static const char* axis[3] = {"x", "y", "z"};
-  // The box around the rotated body box: along world axis a, sum_b |R_ab| h_b.
-  const Vec3 extent = rotation_from_vector(th).cwiseAbs() * half;
+  // The extent of the turned mesh itself: a bounding box of the turned body box would refuse a
+  // tilted disc that fits (a dense packing's CSV, cells a spacing from the walls).
+  const Eigen::Matrix3Xd turned = rotation_from_vector(th) * nodes;
+  const Vec3 lo = turned.rowwise().minCoeff(), hi = turned.rowwise().maxCoeff();
   // Lees-Edwards faces are placed like walls (their images are not implemented yet, so a
   // particle keeps a spacing from them), and named as what they are.
   // Walls first (the channel a particle must fit), then the periodic extents.
   for (int pass = 0; pass < 2; ++pass)
     for (int a = 0; a < 3; ++a) {
       if (n[a] <= 0 || box.periodic[std::size_t(a)] != (pass == 1)) continue;
-      const double r = extent[a];
+      const double r = 0.5 * (hi[a] - lo[a]);  // the half-extent the messages name
       char buf[400];
       if (box.periodic[std::size_t(a)] && 2.0 * r >= double(n[a])) {
         std::snprintf(buf, sizeof buf,
@@ -158,8 +161,9 @@ std::pair<std::string, std::string> misplacement(const Vec3& half, const Vec3& x
       // Walls at 0 and n (halfway bounce-back, node i at i + 1/2): a surface needs more than one
       // spacing of fluid before the wall (its links must end on fluid nodes).
       const char* walls = box.sheared[std::size_t(a)] ? "Lees-Edwards faces" : "walls";
-      if (!box.periodic[std::size_t(a)] && (x[a] - r < 1.0 || x[a] + r > double(n[a]) - 1.0)) {
-        const double from = 1.0 + r, to = double(n[a]) - 1.0 - r;
+      if (!box.periodic[std::size_t(a)] &&
+          (x[a] + lo[a] < 1.0 || x[a] + hi[a] > double(n[a]) - 1.0)) {
+        const double from = 1.0 - lo[a], to = double(n[a]) - 1.0 - hi[a];
         if (from > to)
           std::snprintf(
               buf, sizeof buf,
@@ -183,15 +187,21 @@ std::pair<std::string, std::string> misplacement(const Vec3& half, const Vec3& x
 }  // namespace
 
 void check_placement(const Case& c, const proto::Region& box) {
-  std::map<std::string, Vec3> half;
-  for (const auto& t : c.tables("solid.type")) half[t.string("name")] = body_half_extents(t);
+  // Types whose extent the case alone fixes (a built-in shape; not an oscillator's plate, which
+  // spans the box on purpose, nor a Gmsh mesh), meshed once each when a particle uses them.
+  std::map<std::string, const coupling::CaseTable*> checked;
+  for (const auto& t : c.tables("solid.type"))
+    if (!body_half_extents(t).isZero()) checked[t.string("name")] = &t;
+  std::map<std::string, Eigen::Matrix3Xd> nodes;
   const auto& entries = c.tables("solid.particle");
   const std::vector<PlacedParticle> all = explicit_particles(c);
   for (std::size_t k = 0; k < all.size(); ++k) {
     const PlacedParticle& p = all[k];
-    const auto it = half.find(p.type);
-    if (it == half.end() || it->second.isZero()) continue;
-    const auto [key, why] = misplacement(it->second, p.init.position, p.init.rotation, box);
+    const auto it = checked.find(p.type);
+    if (it == checked.end()) continue;
+    if (!nodes.count(p.type))
+      nodes[p.type] = type_nodes(*it->second, c.table("solid"), c.path().parent_path());
+    const auto [key, why] = misplacement(nodes[p.type], p.init.position, p.init.rotation, box);
     if (key.empty()) continue;
     if (k < entries.size()) entries[k].fail(key, why);
     char at[160];

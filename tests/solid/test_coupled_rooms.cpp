@@ -255,14 +255,19 @@ TEST(CoupledCase, PlacementMustFitTheChannel) {
   const std::string e = coupled_check_error(
       case_with("capsule_shear", "position = [16.0, 16.0, 16.0]", "position = [16.0, 6.5, 16.0]"));
   EXPECT_NE(e.find("solid.particle.position"), std::string::npos) << e;
-  EXPECT_NE(e.find("between 7.06 and 24.94"), std::string::npos) << e;
+  // The capsule mesh's own extent: radius 6 scaled out by the volume fit to 6.069 (the 1 % margin
+  // the check once added to the radius fell short of it).
+  EXPECT_NE(e.find("between 7.069"), std::string::npos) << e;
 }
 
 TEST(CoupledCase, PlacementUsesTheTurnedShapesExtent) {
   // Guards the placement of flat shapes: an RBC (D = 24, Evans-Fung thickness 7.8) lying flat in
   // the x-z plane (rotation pi/2 about x: its body z, the thin axis, along y) fits a channel 12
   // high, which its bounding sphere (radius 12) would not; standing on edge it is refused naming
-  // its half-extent along y.
+  // its half-extent along y (the mesh's, 12.08). Tilted 45 degrees about x it spans 2 x 9.72
+  // along y and fits a channel 23 high (with a spacing each side; 21 is refused), which the box
+  // around its turned body box (half 0.707 x (12.1 + 3.9) = 11.4, needing 24.7) would refuse: a
+  // packing's CSV puts cells like that a spacing from the walls.
   const std::string flat =
       "[run]\nsteps = 1\n[fluid]\nnx = 32\nny = 12\nnz = 32\ny_low = \"moving_wall\"\n"
       "y_low_velocity = [-0.001, 0.0, 0.0]\ny_high = \"moving_wall\"\n"
@@ -275,7 +280,19 @@ TEST(CoupledCase, PlacementUsesTheTurnedShapesExtent) {
                                                              "0.0, 0.0]\n")),
       "");
   const std::string e = coupled_check_error(write_temp_case("rbc_edge", flat));
-  EXPECT_NE(e.find("half-extent 12.12 along y"), std::string::npos) << e;
+  EXPECT_NE(e.find("half-extent 12.08"), std::string::npos) << e;
+  std::string tilted = flat;
+  tilted.replace(tilted.find("ny = 12"), 7, "ny = 23");
+  tilted.replace(tilted.find("position = [16.0, 6.0, 16.0]"), 28, "position = [16.0, 11.5, 16.0]");
+  EXPECT_EQ(coupled_check_error(write_temp_case("rbc_tilted", tilted + "rotation = "
+                                                                       "[0.7853981633974483, "
+                                                                       "0.0, 0.0]\n")),
+            "");
+  tilted.replace(tilted.find("ny = 23"), 7, "ny = 21");
+  tilted.replace(tilted.find("position = [16.0, 11.5, 16.0]"), 29, "position = [16.0, 10.5, 16.0]");
+  const std::string narrow = coupled_check_error(
+      write_temp_case("rbc_tilted_narrow", tilted + "rotation = [0.7853981633974483, 0.0, 0.0]\n"));
+  EXPECT_NE(narrow.find("along y"), std::string::npos) << narrow;
 }
 
 TEST(CoupledCase, ParticleLargerThanAPeriodicBoxIsRefused) {
