@@ -12,7 +12,8 @@ add_library(lbfea::coupling ALIAS lbfea_coupling)
 target_include_directories(lbfea_coupling PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lbfea_coupling
   PUBLIC nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE toml11::toml11 CLI11::CLI11 lbfea::hdf5 Boost::boost rt)
+  PRIVATE toml11::toml11 CLI11::CLI11 lbfea::hdf5 Boost::boost rt
+          OpenMP::OpenMP_CXX)  # the near-contact pairs (contact/near_contact.cpp) in parallel
 
 add_executable(lbfea orchestrator/main.cpp)
 file(GLOB LBFEA_ORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/orchestrator/detail/*.cpp)

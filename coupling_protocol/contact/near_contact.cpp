@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -198,6 +199,54 @@ double orientation(const Surface& s) {
   }
   return v >= 0.0 ? 1.0 : -1.0;
 }
+
+/// Keeps, of the candidate triangles of two bodies, those within a link of a candidate of the
+/// other: a gap's two crossings are less than a link apart, and so is any crossing between them,
+/// so every consecutive pair of crossings shorter than a link (every near-contact link, and every
+/// overlap of up to a link) is found from these alone, as from all candidates. The test is a
+/// grid of cells over `keep` grown by a link: one body's triangles mark the cells their boxes
+/// meet, and a triangle of the other stays if its box grown by a link meets a marked cell
+/// (conservative: within a link implies it). At 40 % a pair's candidates (the caps facing each
+/// other, each the size of its bounding sphere) are mostly more than a link from the other body;
+/// the rasterising of those was most of the near-contact time (bench-suspension, packed scene).
+class NearGrid {
+ public:
+  explicit NearGrid(const Bounds& keep) : box_(keep.grown(2.0 * kLink)) {
+    for (int a = 0; a < 3; ++a)
+      n_[std::size_t(a)] = long(std::ceil((box_.hi[a] - box_.lo[a]) / kCell)) + 1;
+    marked_.assign(std::size_t(n_[0] * n_[1] * n_[2]), 0);
+  }
+  void mark(const Bounds& b) {
+    visit(b, [&](std::size_t k) {
+      marked_[k] = 1;
+      return false;
+    });
+  }
+  bool near(const Bounds& b) const {
+    return visit(b.grown(kLink), [&](std::size_t k) { return marked_[k] != 0; });
+  }
+  void clear() { std::fill(marked_.begin(), marked_.end(), 0); }
+
+ private:
+  static constexpr double kCell = 2.0;
+  template <class F>
+  bool visit(const Bounds& b, F&& f) const {
+    long lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(0L, long(std::floor((b.lo[a] - box_.lo[a]) / kCell)));
+      hi[a] = std::min(n_[std::size_t(a)] - 1, long(std::floor((b.hi[a] - box_.lo[a]) / kCell)));
+      if (lo[a] > hi[a]) return false;
+    }
+    for (long i = lo[0]; i <= hi[0]; ++i)
+      for (long j = lo[1]; j <= hi[1]; ++j)
+        for (long k = lo[2]; k <= hi[2]; ++k)
+          if (f(std::size_t((i * n_[1] + j) * n_[2] + k))) return true;
+    return false;
+  }
+  Bounds box_;
+  std::array<long, 3> n_{};
+  std::vector<char> marked_;
+};
 
 /// Where one lattice line crosses one triangle.
 struct Hit {
@@ -408,10 +457,48 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
   }
   std::vector<Pair> pairs;
   find_pairs(bodies, pairs);
-  for (const Pair& pair : pairs) link_pair(bodies, pair, step);
+  // The pairs in parallel, each into its own list, put together in pair order: the links, the
+  // summary and the overlap reported (the first pair's in that order) are those of the serial
+  // search on any thread count. The orientations are found first (link_pair only reads them).
+  for (const Pair& pair : pairs) {
+    sign_of(bodies, pair.a);
+    sign_of(bodies, pair.b);
+  }
+  std::vector<Found> found(pairs.size());
+  std::vector<std::exception_ptr> failed(pairs.size());
+  const std::ptrdiff_t n_pairs = std::ptrdiff_t(pairs.size());
+#pragma omp parallel for schedule(dynamic) if (n_pairs > 1)
+  for (std::ptrdiff_t k = 0; k < n_pairs; ++k) {
+    try {
+      link_pair(bodies, pairs[std::size_t(k)], step, found[std::size_t(k)]);
+    } catch (...) {
+      failed[std::size_t(k)] = std::current_exception();
+    }
+  }
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (failed[k]) std::rethrow_exception(failed[k]);
+    take(found[k]);
+  }
   for (std::size_t p = 0; p < bodies_; ++p)
-    for (std::size_t w = 0; w < box_.walls.size(); ++w) link_wall(bodies, p, w, step);
+    for (std::size_t w = 0; w < box_.walls.size(); ++w) {
+      sign_of(bodies, p);
+      Found f;
+      link_wall(bodies, p, w, step, f);
+      take(f);
+    }
   return links_;
+}
+
+void NearContact::take(const Found& f) {
+  links_.insert(links_.end(), f.links.begin(), f.links.end());
+  summary_.pairs += f.summary.pairs;
+  summary_.links += f.summary.links;
+  summary_.contact_links += f.summary.contact_links;
+  if (f.summary.min_gap < summary_.min_gap) {
+    summary_.min_gap = f.summary.min_gap;
+    summary_.min_a = f.summary.min_a;
+    summary_.min_b = f.summary.min_b;
+  }
 }
 
 Vec NearContact::total_force(std::size_t p) const {
@@ -508,20 +595,22 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
   }
 }
 
-void NearContact::add_link(ContactLink l, const Vec& u_ab, double lambda, double R,
-                           const Vec& n_a) {
+void NearContact::add_link(ContactLink l, const Vec& u_ab, double lambda, double R, const Vec& n_a,
+                           Found& out) const {
   l.force = link_force(l.c, l.gap, u_ab, lambda, R, n_a, &l.lubrication, &l.contact);
-  ++summary_.links;
-  if (l.contact != 0.0) ++summary_.contact_links;
-  if (l.gap < summary_.min_gap) {
-    summary_.min_gap = l.gap;
-    summary_.min_a = l.a;
-    summary_.min_b = l.b;
+  ContactSummary& s = out.summary;
+  ++s.links;
+  if (l.contact != 0.0) ++s.contact_links;
+  if (l.gap < s.min_gap) {
+    s.min_gap = l.gap;
+    s.min_a = l.a;
+    s.min_b = l.b;
   }
-  links_.push_back(l);
+  out.links.push_back(l);
 }
 
-void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step) {
+void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step,
+                            Found& out) const {
   const Surface &A = bodies[pair.a], &B = bodies[pair.b];
   const Vec zero{0, 0, 0};
   Bounds ba, bb;
@@ -532,7 +621,7 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
   const Bounds keep = ba.grown(kLink).intersect(bb.shifted(pair.shift).grown(kLink));
   for (int a = 0; a < 3; ++a)
     if (keep.lo[a] > keep.hi[a]) return;
-  ++summary_.pairs;
+  ++out.summary.pairs;
   // A triangle can end a gap only within a link of the other body, so within the other's bounding
   // sphere grown by a link: for rounded bodies that is the cap facing it, not the box's slab.
   Vec cb = extent_[pair.b].centre;
@@ -544,16 +633,42 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
     return norm(d) < reach + kLink;
   };
   std::vector<std::size_t> ta, tb;
+  std::vector<Bounds> ba_t, bb_t;
   for (std::size_t t = 0; t < A.triangles.size() / 3; ++t) {
     const Bounds tbx = triangle_bounds(A, t, zero);
-    if (tbx.meets(keep) && near(tbx, cb, extent_[pair.b].reach)) ta.push_back(t);
+    if (tbx.meets(keep) && near(tbx, cb, extent_[pair.b].reach)) {
+      ta.push_back(t);
+      ba_t.push_back(tbx);
+    }
   }
   for (std::size_t t = 0; t < B.triangles.size() / 3; ++t) {
     const Bounds tbx = triangle_bounds(B, t, pair.shift);
-    if (tbx.meets(keep) && near(tbx, ca, extent_[pair.a].reach)) tb.push_back(t);
+    if (tbx.meets(keep) && near(tbx, ca, extent_[pair.a].reach)) {
+      tb.push_back(t);
+      bb_t.push_back(tbx);
+    }
   }
   if (ta.empty() || tb.empty()) return;
-  const double sa = sign_of(bodies, pair.a), sb = sign_of(bodies, pair.b);
+  {  // only the candidates within a link of the other body's (NearGrid)
+    NearGrid grid(keep);
+    for (const Bounds& b : bb_t) grid.mark(b);
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < ta.size(); ++k)
+      if (grid.near(ba_t[k])) {
+        ta[kept] = ta[k];
+        ba_t[kept++] = ba_t[k];
+      }
+    ta.resize(kept);
+    ba_t.resize(kept);
+    grid.clear();
+    for (const Bounds& b : ba_t) grid.mark(b);
+    kept = 0;
+    for (std::size_t k = 0; k < tb.size(); ++k)
+      if (grid.near(bb_t[k])) tb[kept++] = tb[k];
+    tb.resize(kept);
+  }
+  if (ta.empty() || tb.empty()) return;
+  const double sa = orientation_[pair.a], sb = orientation_[pair.b];
   std::vector<Hit> hits;
   for (const LineFamily& f : kFamilies) {
     hits.clear();
@@ -569,7 +684,11 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
       const double gap = (h1.s - h0.s) * len;
       if (!h0.exits || h1.exits) {
         // Between the two crossings the line is inside one body while it crosses the other.
-        if (gap > 1e-9)
+        // Judged below a link only: the candidates are those within a link of the other body
+        // (NearGrid), so two crossings further apart may have had a crossing between them left
+        // out; an overlap starts shallow (a surface moves a few hundredths a step) and is caught
+        // there.
+        if (gap > 1e-9 && gap < kLink)
           throw NumericalInstability(
               "particle overlap", step,
               "particles " + std::to_string(pair.a) + " and " + std::to_string(pair.b),
@@ -596,13 +715,13 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
           0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
           1.0 / (A.radius + B.radius));
       add_link(l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
-               unit_normal(A, on_a.triangle, sa));
+               unit_normal(A, on_a.triangle, sa), out);
     }
   }
 }
 
 void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w,
-                            long step) {
+                            long step, Found& out) const {
   const Surface& S = bodies[p];
   const Wall& W = box_.walls[w];
   const int A = W.axis;
@@ -611,7 +730,7 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
   bp.hi = extent_[p].hi;
   const double clearance = W.side == 0 ? bp.lo[A] - W.position : W.position - bp.hi[A];
   if (clearance >= kLink) return;
-  ++summary_.pairs;
+  ++out.summary.pairs;
   const std::size_t wall_id = bodies_ + w;
   if (clearance < 0.0)
     throw NumericalInstability(
@@ -627,7 +746,7 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
   std::vector<std::size_t> tris;
   for (std::size_t t = 0; t < S.triangles.size() / 3; ++t)
     if (triangle_bounds(S, t, zero).meets(keep)) tris.push_back(t);
-  const double sign = sign_of(bodies, p);
+  const double sign = orientation_[p];
   std::vector<Hit> hits;
   for (const LineFamily& f : kFamilies) {
     if (f.c[A] == 0) continue;
@@ -665,7 +784,7 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
       l.on_a = {h.triangle, h.xi, h.eta};
       const Vec u = velocity_at(S, l.on_a);
       const double lambda = std::max(0.5 * curvature(p, S, h.triangle), 0.5 / S.radius);
-      add_link(l, sub(u, W.velocity), lambda, S.radius, unit_normal(S, h.triangle, sign));
+      add_link(l, sub(u, W.velocity), lambda, S.radius, unit_normal(S, h.triangle, sign), out);
     }
   }
 }

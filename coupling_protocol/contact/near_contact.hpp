@@ -164,10 +164,19 @@ class NearContact {
 
  private:
   struct Pair;
+  /// What one pair (or body and wall) gave: its links in search order and their summary.
+  struct Found {
+    std::vector<ContactLink> links;
+    ContactSummary summary;
+  };
   void find_pairs(const std::vector<Surface>& bodies, std::vector<Pair>& pairs) const;
-  void link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step);
-  void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step);
-  void add_link(ContactLink l, const Vec& u_ab, double lambda, double R, const Vec& n_a);
+  /// Thread-safe once sign_of has been asked for both bodies (link_pair reads orientation_).
+  void link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step, Found& out) const;
+  void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step,
+                 Found& out) const;
+  void add_link(ContactLink l, const Vec& u_ab, double lambda, double R, const Vec& n_a,
+                Found& out) const;
+  void take(const Found& f);  ///< appends f's links and merges its summary, in call order
   double sign_of(const std::vector<Surface>& bodies, std::size_t p);
 
   ContactSettings settings_;
