@@ -6,14 +6,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 
 #include "coupling_protocol/endpoint/participant.hpp"
+#include "solid_fea/app/group_conditions.hpp"
 #include "solid_fea/app/studies.hpp"
 #include "solid_fea/assembly/static_solve.hpp"
 #include "solid_fea/coupled/coupled_case.hpp"
 #include "solid_fea/coupled/participant.hpp"
 #include "solid_fea/coupled/placement.hpp"
+#include "solid_fea/integrate/constrained_newmark.hpp"
 #include "solid_fea/io/surface_writer.hpp"
 #include "solid_fea/mesh/generators.hpp"
 #include "solid_fea/mesh/gmsh.hpp"
@@ -59,7 +62,8 @@ void add_solid_sections(coupling::Schema& schema) {
       .choices({"minimal", "simply_supported_edges", "none"})
       .help(
           "static analysis: minimal = 3-2-1 supports removing rigid motion only; "
-          "simply_supported_edges = plate edges w = 0 (in-plane and drilling DOFs held)");
+          "simply_supported_edges = plate edges w = 0 (in-plane and drilling DOFs held); "
+          "[[solid.support]] sections replace this key (giving both is an error)");
   s.string("verify")
       .def("none")
       .choices(words<Study>())
@@ -223,6 +227,7 @@ void add_solid_sections(coupling::Schema& schema) {
       .length(3)
       .dimension(coupling::units::dim::Force)
       .help("force on each listed node (lab frame)");
+  add_group_sections(schema);
 }
 
 coupling::Schema solid_schema() {
@@ -284,6 +289,38 @@ void check_solid_case(const Case& c) {
     if (w[0] <= 0 || w[1] <= 0 || w[0] == w[1])
       t.fail("damping_frequencies", "must be two different positive circular frequencies");
   }
+  if (has_group_conditions(c)) {
+    const CaseTable& first = types.front();
+    const TypeKind kind = kind_of(first);
+    const auto& key = c.tables("solid.support").empty() ? c.tables("solid.load.group").front()
+                                                        : c.tables("solid.support").front();
+    if (shape_of(first) != Shape::Gmsh || (kind != TypeKind::Shell && kind != TypeKind::Solid))
+      key.fail("group",
+               "refers to a Gmsh physical group of the first [[solid.type]] (" +
+                   first.string("name") +
+                   "), which must be a shell or solid type with shape = \"gmsh\" and a gmsh_file");
+    if (coupling::protocol::is_coupled_case(c))
+      key.fail("group",
+               "applies to standalone solid runs; a coupled case's loads come from the "
+               "fluid (remove [[solid.support]] and [[solid.load.group]])");
+    if (analysis_of(s) == Analysis::Modal)
+      key.fail("group",
+               "applies to static and transient runs; solid.analysis = \"modal\" takes "
+               "no supports or loads");
+    if (!c.tables("solid.support").empty() && analysis_of(s) == Analysis::Transient) {
+      if (types.size() != 1)
+        key.fail("group",
+                 "supports the first type's mesh as one structure; a supported transient "
+                 "run has exactly one [[solid.type]] (remove the others)");
+      if (!c.tables("solid.particle").empty())
+        c.tables("solid.particle")
+            .front()
+            .fail("type",
+                  "is not used: a supported structure ([[solid.support]]) is the first type's mesh "
+                  "as "
+                  "placed in its gmsh_file; remove the [[solid.particle]] sections");
+    }
+  }
   for (const auto& p : c.tables("solid.particle"))
     if (!names.count(p.string("type")))
       p.fail(
@@ -312,7 +349,8 @@ void check_solid_case(const Case& c) {
   const std::size_t n_explicit = explicit_particles(c).size();  // reads and checks the CSV
   const Analysis analysis = analysis_of(s);
   const Study verify = study_of(s);
-  if (analysis == Analysis::Transient && n_explicit == 0 && !has_populations(c))
+  if (analysis == Analysis::Transient && n_explicit == 0 && !has_populations(c) &&
+      c.tables("solid.support").empty())
     s.fail("analysis",
            "is transient but the case has no particle; add a [[solid.particle]], "
            "solid.particles_csv or a [[solid.population]]");
@@ -376,6 +414,7 @@ TypeDescription build_type(const CaseTable& t, const CaseTable& solid,
     std::filesystem::path f = t.string("gmsh_file");
     if (f.is_relative()) f = case_dir / f;
     gm = read_gmsh(f);
+    d.gmsh = std::make_shared<const GmshMesh>(gm);
     if (d.kind == TypeKind::Solid && gm.tets.empty())
       t.fail("gmsh_file", "has no tetrahedra for a solid type");
     if (d.kind != TypeKind::Solid && gm.triangles.empty())
@@ -554,24 +593,65 @@ void add_study(json& metrics, const std::vector<StudyPoint>& pts, const std::str
   }
 }
 
-std::vector<NodalForces> loads(const ParticleSystem& sys, const CaseTable* load, double t) {
-  std::vector<NodalForces> f(static_cast<std::size_t>(sys.size()));
+// The prescribed loads on nodes at `r` (3 x node count, lab frame) with surface `triangles`:
+// [solid.load]'s uniform pressure and nodal forces, and the group loads when given, all times the
+// history's factor at time t.
+Eigen::Matrix3Xd nodal_loads(const Eigen::Matrix3Xd& r, const std::vector<std::array<int, 3>>& tris,
+                             const CaseTable* load, const GroupLoads* groups, double t) {
+  Eigen::Matrix3Xd f = Eigen::Matrix3Xd::Zero(3, r.cols());
   if (!load) return f;
   const double factor = history_factor(load, t), P = load->real("pressure") * factor;
   const auto& nodes = load->integers("nodal_force_nodes");
   const auto& nf = load->reals("nodal_force");
+  if (P != 0)
+    for (const auto& tri : tris) {
+      Vec3 an = 0.5 * (r.col(tri[1]) - r.col(tri[0])).cross(r.col(tri[2]) - r.col(tri[0]));
+      for (int k = 0; k < 3; ++k) f.col(tri[k]) += P * an / 3.0;
+    }
+  for (auto n : nodes)
+    if (n >= 0 && n < r.cols()) f.col(n) += factor * Vec3(nf[0], nf[1], nf[2]);
+  if (groups && !groups->empty()) f += groups->at(r, factor);
+  return f;
+}
+
+/// Loads on every particle; the group loads on the particles of `grouped` (the first type).
+std::vector<NodalForces> loads(const ParticleSystem& sys, const CaseTable* load, double t,
+                               const GroupConditions* gc = nullptr,
+                               const FeParticleType* grouped = nullptr) {
+  std::vector<NodalForces> f(static_cast<std::size_t>(sys.size()));
+  if (!load) return f;
   for (long p = 0; p < sys.size(); ++p) {
-    Eigen::Matrix3Xd r = sys.positions(p);
-    f[p].force.setZero(3, r.cols());
-    if (P != 0)
-      for (const auto& tri : sys.triangles(p)) {
-        Vec3 an = 0.5 * (r.col(tri[1]) - r.col(tri[0])).cross(r.col(tri[2]) - r.col(tri[0]));
-        for (int k = 0; k < 3; ++k) f[p].force.col(tri[k]) += P * an / 3.0;
-      }
-    for (auto n : nodes)
-      if (n >= 0 && n < r.cols()) f[p].force.col(n) += factor * Vec3(nf[0], nf[1], nf[2]);
+    const bool g = gc && grouped && sys.fe_type(p) == grouped;
+    f[p].force = nodal_loads(sys.positions(p), sys.triangles(p), load, g ? &gc->loads : nullptr, t);
   }
   return f;
+}
+
+Eigen::VectorXd dof_vector(const Eigen::Matrix3Xd& f, int dofs_per_node) {
+  Eigen::VectorXd F = Eigen::VectorXd::Zero(dofs_per_node * f.cols());
+  for (long i = 0; i < f.cols(); ++i) F.segment<3>(dofs_per_node * i) = f.col(i);
+  return F;
+}
+
+Vec3 mean_displacement(const Eigen::VectorXd& x, int dofs_per_node, const std::vector<int>& nodes) {
+  Vec3 u = Vec3::Zero();
+  for (int n : nodes) u += x.segment<3>(dofs_per_node * n);
+  return nodes.empty() ? u : Vec3(u / static_cast<double>(nodes.size()));
+}
+
+json vec_json(const Vec3& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
+
+/// The supports the groups give, scaled by the load factor at t = 0, or from solid.supports.
+void fail_free_motions(const GroupConditions& gc, const std::vector<std::string>& motions) {
+  std::string list;
+  for (const auto& m : motions) list += (list.empty() ? "" : "; ") + m;
+  gc.first_support->fail(
+      "group", "and the other [[solid.support]] sections leave " + std::to_string(motions.size()) +
+                   " rigid motion(s) free, so the static problem has no unique solution: " + list +
+                   ". Hold more components or more groups (a clamp holds ux, uy, uz and, on a "
+                   "shell, rx, ry, rz)");
 }
 
 coupling::RunResult run_static(coupling::RunContext& ctx, const TypeDescription& d) {
@@ -617,9 +697,17 @@ coupling::RunResult run_static(coupling::RunContext& ctx, const TypeDescription&
   }
   // The static solution of the first type as given, written like a transient output step.
   const FeParticleType& T = *d.fe;
+  const GroupConditions gc = resolve_group_conditions(ctx.c, d.gmsh.get(), T.model());
+  const double factor = history_factor(load, 0.0);
   std::vector<int> fixed;
+  std::vector<double> values;
   const std::string sup = s.string("supports");
-  if (sup == "minimal")
+  if (!gc.held.empty()) {
+    fixed = gc.held.dofs;
+    for (double v : gc.held.values) values.push_back(factor * v);
+    const auto motions = free_rigid_motions(T.model(), fixed);
+    if (!motions.empty()) fail_free_motions(gc, motions);
+  } else if (sup == "minimal")
     fixed = minimal_supports(T.model());
   else if (sup == "simply_supported_edges") {
     Eigen::AlignedBox3d box;
@@ -642,21 +730,44 @@ coupling::RunResult run_static(coupling::RunContext& ctx, const TypeDescription&
   }
   ParticleSystem sys(1, T.stepper().params().dt);
   sys.add_particle(sys.add_type(d.fe), {});
-  std::vector<NodalForces> f = loads(sys, load, 0.0);
-  Eigen::VectorXd F = Eigen::VectorXd::Zero(T.model().dofs());
+  std::vector<NodalForces> f = loads(sys, load, 0.0, &gc, d.fe.get());
   const int dpn = T.model().dofs_per_node();
-  for (long i = 0; i < f[0].force.cols(); ++i) F.segment<3>(dpn * i) = f[0].force.col(i);
-  StaticResult r = solve_static(T.K(), F, fixed);
-  if (!r.ok())
+  const Eigen::VectorXd F =
+      f[0].force.size() ? dof_vector(f[0].force, dpn) : Eigen::VectorXd::Zero(T.model().dofs());
+  StaticResult r = solve_static(T.K(), F, fixed, values);
+  if (!r.ok()) {
+    if (gc.first_support)
+      gc.first_support->fail("group",
+                             "and the other [[solid.support]] sections leave the static "
+                             "problem singular (" +
+                                 r.message + "): a mechanism; hold more components or groups");
     s.fail("supports", "leave the static problem singular (" + r.message +
                            "); use \"minimal\" for a free body");
+  }
   sys.set_body_state(0, r.x, Eigen::VectorXd::Zero(r.x.size()));
   double umax = 0;
-  for (long i = 0; i < f[0].force.cols(); ++i)
+  for (long i = 0; i < static_cast<long>(T.model().nodes.size()); ++i)
     umax = std::max(umax, r.x.segment<3>(dpn * i).norm());
   res.metrics["max_displacement"] = umax;
   res.metrics["strain_energy"] = 0.5 * r.x.dot(T.K() * r.x);
   res.metrics["mesh"] = quality_json(d.quality);
+  if (!gc.groups.empty()) {
+    Vec3 applied = Vec3::Zero(), reaction = Vec3::Zero();
+    for (long i = 0; i < f[0].force.cols(); ++i) applied += f[0].force.col(i);
+    std::vector<int> all_nodes(T.model().nodes.size());
+    for (std::size_t i = 0; i < all_nodes.size(); ++i) all_nodes[i] = static_cast<int>(i);
+    reaction = reaction_force(T.K(), r.x, F, dpn, all_nodes, fixed);
+    for (const auto& g : gc.groups) {
+      json j = {{"kind", g.kind},
+                {"nodes", g.nodes.size()},
+                {"mean_displacement", vec_json(mean_displacement(r.x, dpn, g.nodes))}};
+      if (g.support) j["reaction"] = vec_json(reaction_force(T.K(), r.x, F, dpn, g.nodes, fixed));
+      res.metrics["groups"][g.name] = j;
+    }
+    // Equilibrium: the supports' reactions balance the applied load (round-off of the solve).
+    res.metrics["applied_force"] = vec_json(applied);
+    res.metrics["reaction_force"] = vec_json(reaction);
+  }
   SurfaceWriter(ctx.folder.dir()).write(sys, 0, f);
   return res;
 }
@@ -701,10 +812,105 @@ coupling::RunResult run_modal(coupling::RunContext& ctx,
   return res;
 }
 
+// A transient run of the first type's mesh held by [[solid.support]]: one structure in the lab
+// frame (constrained_newmark.hpp), the loads at each step's end (Newmark's F_{t+dt}; a pressure
+// on the geometry at the step's start). Each named group's mean displacement goes to groups.csv
+// per step and its last value and range to summary.json.
+coupling::RunResult run_supported_transient(coupling::RunContext& ctx, const TypeDescription& d,
+                                            const GroupConditions& gc) {
+  const CaseTable* load = load_table(ctx.c);
+  const FeParticleType& T = *d.fe;
+  const int dpn = T.model().dofs_per_node();
+  ConstrainedNewmark nm(T.K(), T.M(), T.options().damping, T.options().newmark, T.options().solver,
+                        gc.held);
+  if (nm.status() != SolverStatus::Ok)
+    gc.first_support->fail("group", "and the other supports leave K' singular (" + nm.message() +
+                                        "); check the mesh and the supports");
+  ParticleSystem sys(1, nm.dt());  // holds the state for the writer; not stepped
+  sys.add_particle(sys.add_type(d.fe), {});
+  auto forces = [&](double t) {
+    std::vector<NodalForces> f(1);
+    f[0].force = nodal_loads(sys.positions(0), sys.triangles(0), load, &gc.loads, t);
+    return f;
+  };
+  coupling::RunResult res;
+  res.metrics["types"][d.name] = {{"mesh", quality_json(d.quality)}};
+  std::ofstream csv(ctx.folder.dir() / "groups.csv");
+  csv << "time";
+  for (const auto& g : gc.groups)
+    csv << "," << g.name << "_ux," << g.name << "_uy," << g.name << "_uz";
+  csv << "\n";
+  std::vector<Vec3> lo(gc.groups.size(), Vec3::Constant(HUGE_VAL)),
+      hi(gc.groups.size(), Vec3::Constant(-HUGE_VAL));
+  auto record = [&]() {
+    csv << nm.time();
+    for (std::size_t k = 0; k < gc.groups.size(); ++k) {
+      const Vec3 u = mean_displacement(nm.displacement(), dpn, gc.groups[k].nodes);
+      lo[k] = lo[k].cwiseMin(u);
+      hi[k] = hi[k].cwiseMax(u);
+      csv << "," << u.x() << "," << u.y() << "," << u.z();
+    }
+    csv << "\n";
+  };
+  std::vector<NodalForces> f = forces(0.0);
+  nm.start(dof_vector(f[0].force, dpn), history_factor(load, 0.0));
+  sys.set_body_state(0, nm.displacement(), nm.velocity());
+  const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
+  SurfaceWriter writer(ctx.folder.dir());
+  writer.write(sys, 0, f);
+  record();
+  long step = 0;
+  for (; step < ctx.steps && !ctx.interrupted; ++step) {
+    const double t1 = nm.time() + nm.dt();
+    f = forces(t1);
+    const Eigen::VectorXd last = nm.displacement(), last_v = nm.velocity();
+    nm.step(dof_vector(f[0].force, dpn), history_factor(load, t1));
+    if (!nm.displacement().allFinite() || !nm.velocity().allFinite()) {
+      sys.set_body_state(0, last, last_v);
+      writer.write(sys, step, f);
+      throw coupling::NumericalInstability(
+          "non-finite displacement", step + 1, "the supported structure",
+          "the solid state is no longer finite; last good state written for step " +
+              std::to_string(step) + " (lower solid.dt, or use newmark_beta = 0.25)");
+    }
+    sys.set_body_state(0, nm.displacement(), nm.velocity());
+    record();
+    ctx.status.update(step + 1);
+    if (interval > 0 && (step + 1) % interval == 0) writer.write(sys, step + 1, f);
+  }
+  if (interval == 0 || step % interval != 0) writer.write(sys, step, f);
+  res.steps = step;
+  res.status = ctx.interrupted ? "interrupted" : "ok";
+  res.metrics["time"] = nm.time();
+  const Eigen::VectorXd& x = nm.displacement();
+  const Eigen::VectorXd& v = nm.velocity();
+  res.metrics["strain_energy"] = 0.5 * x.dot(T.K() * x);
+  res.metrics["kinetic_energy"] = 0.5 * v.dot(T.M() * v);
+  double umax = 0;
+  for (long i = 0; i < static_cast<long>(T.model().nodes.size()); ++i)
+    umax = std::max(umax, x.segment<3>(dpn * i).norm());
+  res.metrics["max_displacement"] = umax;
+  for (std::size_t k = 0; k < gc.groups.size(); ++k) {
+    const auto& g = gc.groups[k];
+    res.metrics["groups"][g.name] = {
+        {"kind", g.kind},
+        {"nodes", g.nodes.size()},
+        {"mean_displacement", vec_json(mean_displacement(x, dpn, g.nodes))},
+        {"mean_displacement_min", vec_json(lo[k])},
+        {"mean_displacement_max", vec_json(hi[k])}};
+  }
+  return res;
+}
+
 coupling::RunResult run_transient(coupling::RunContext& ctx,
                                   const std::vector<TypeDescription>& types) {
   const CaseTable& s = ctx.c.table("solid");
   const CaseTable* load = load_table(ctx.c);
+  const TypeDescription& first = types.front();
+  const GroupConditions gc =
+      first.fe ? resolve_group_conditions(ctx.c, first.gmsh.get(), first.fe->model())
+               : GroupConditions{};
+  if (!gc.held.empty()) return run_supported_transient(ctx, first, gc);
   int threads = static_cast<int>(s.integer("threads"));
   if (threads == 0) threads = omp_get_max_threads();
   ParticleSystem sys(threads, s.real("dt"));
@@ -746,12 +952,12 @@ coupling::RunResult run_transient(coupling::RunContext& ctx,
   }
   const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
   SurfaceWriter writer(ctx.folder.dir());
-  std::vector<NodalForces> f = loads(sys, load, 0.0);
+  std::vector<NodalForces> f = loads(sys, load, 0.0, &gc, first.fe.get());
   writer.write(sys, 0, f);
   ParticleSystem last_good = sys;
   long step = 0;
   for (; step < ctx.steps && !ctx.interrupted; ++step) {
-    f = loads(sys, load, sys.time());
+    f = loads(sys, load, sys.time(), &gc, first.fe.get());
     sys.step(f);
     for (long q = 0; q < sys.size(); ++q) {
       const double e = sys.strain_energy(q) + sys.kinetic_energy(q);

@@ -2,8 +2,12 @@
 // the cross-key checks, building particle types and particles from the case, and the run body
 // for the three analyses (solid.analysis):
 //   transient  Newmark in time under prescribed loads ([solid.load]: uniform pressure, nodal
-//              forces, both scaled by a piecewise-linear time history), surfaces to HDF5/XDMF;
-//   static     K x = F with supports (solid.supports), for verifying elements;
+//              forces, group loads, all scaled by a piecewise-linear time history), surfaces to
+//              HDF5/XDMF; free particles (ParticleSystem), or with [[solid.support]] the first
+//              type's mesh as one supported structure in the lab frame (constrained_newmark.hpp);
+//   static     K x = F with supports (solid.supports, or [[solid.support]] on Gmsh physical
+//              groups with [[solid.load.group]] loads: group_conditions.hpp), for verifying
+//              elements against classic benchmarks;
 //   modal      frequencies of each particle type: six rigid zeros, lowest and highest elastic
 //              frequency, recommended dt (< 0.1 T_min, the paper's rule).
 // solid.verify names a verification study (studies.hpp) whose reference, relative_error and,
@@ -19,11 +23,13 @@
 #include "coupling_protocol/case/case_file.hpp"
 #include "coupling_protocol/run/run.hpp"
 #include "solid_fea/app/vocabulary.hpp"
+#include "solid_fea/mesh/gmsh.hpp"
 #include "solid_fea/particle/particle_system.hpp"
 
 namespace lbfea::solid {
 
-/// Adds [solid], [[solid.type]], [[solid.particle]], [solid.load] to `schema`.
+/// Adds [solid], [[solid.type]], [[solid.particle]], [solid.load], [[solid.support]] and
+/// [[solid.load.group]] to `schema`.
 void add_solid_sections(coupling::Schema& schema);
 coupling::Schema solid_schema();  ///< common sections + solid, with fluid and coupling foreign
 void check_solid_case(const coupling::Case& c);
@@ -35,6 +41,7 @@ struct TypeDescription {
   Shape shape = Shape::Sphere;
   std::shared_ptr<const FeParticleType> fe;  ///< kind shell or solid
   std::shared_ptr<RigidParticleType> rigid;  ///< kind rigid
+  std::shared_ptr<const GmshMesh> gmsh;      ///< shape gmsh: the file as read (physical groups)
   MeshQuality quality;
   ShellSection shell;
   Elastic solid;

@@ -1,5 +1,6 @@
 #include "solid_fea/mesh/gmsh.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <unordered_map>
@@ -55,8 +56,10 @@ void expect_end(Lines& in, const std::string& section) {
 GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
   Lines in(text, file_name);
   GmshMesh m;
-  std::map<std::pair<int, int>, int> entity_group;  // (dim, entity tag) -> first physical tag
-  std::unordered_map<std::size_t, int> node_index;  // file tag -> index
+  std::map<std::pair<int, int>, std::vector<int>> entity_groups;  // (dim, entity) -> physical tags
+  std::map<std::pair<int, int>, std::string> names;               // (dim, physical tag) -> name
+  std::map<std::pair<int, int>, GmshGroup> groups;                // (dim, physical tag) -> group
+  std::unordered_map<std::size_t, int> node_index;                // file tag -> index
   bool have_format = false, have_nodes = false;
   while (!in.done()) {
     std::string head = in.next();
@@ -82,8 +85,9 @@ GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
         read_all(in, t, "a physical name (dim tag \"name\")", dim, tag);
         std::getline(t, name);
         auto a = name.find('"'), b = name.rfind('"');
-        m.group_names[tag] =
-            (a != std::string::npos && b > a) ? name.substr(a + 1, b - a - 1) : name;
+        name = (a != std::string::npos && b > a) ? name.substr(a + 1, b - a - 1) : name;
+        m.group_names[tag] = name;
+        names[{dim, tag}] = name;
       }
       expect_end(in, "PhysicalNames");
     } else if (head == "$Entities") {
@@ -103,7 +107,7 @@ GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
           for (int k = 0; k < nphys; ++k) {
             int p = 0;
             read_all(in, t, "a physical tag", p);
-            entity_group.try_emplace({dim, tag}, p);
+            entity_groups[{dim, tag}].push_back(p);
           }
         }
       expect_end(in, "Entities");
@@ -165,10 +169,17 @@ GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
           default:
             in.fail(
                 "element type " + std::to_string(type) +
-                " is not supported (only 3-node triangles, type 2, and 4-node tetrahedra, type 4)");
+                " is not supported (only points, type 15, 2-node lines, type 1, 3-node triangles, "
+                "type 2, and 4-node tetrahedra, type 4)");
         }
-        auto git = entity_group.find({dim, tag});
-        int group = git == entity_group.end() ? 0 : git->second;
+        const int elem_dim = type == 15 ? 0 : type == 1 ? 1 : type == 2 ? 2 : 3;
+        if (dim != elem_dim)
+          in.fail("an element block of dimension " + std::to_string(dim) + " holds type " +
+                  std::to_string(type) + " elements (dimension " + std::to_string(elem_dim) + ")");
+        static const std::vector<int> kNoGroups;
+        auto git = entity_groups.find({dim, tag});
+        const std::vector<int>& phys = git == entity_groups.end() ? kNoGroups : git->second;
+        const int group = phys.empty() ? 0 : phys.front();
         for (std::size_t e = 0; e < count; ++e) {
           auto l = in.next_stream();
           std::size_t etag = 0;
@@ -183,14 +194,28 @@ GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
                       std::to_string(nt));
             ids[k] = it->second;
           }
-          if (type == 2) {
+          int index = 0;
+          if (type == 15) {
+            index = static_cast<int>(m.points.size());
+            m.points.push_back(ids[0]);
+          } else if (type == 1) {
+            index = static_cast<int>(m.lines.size());
+            m.lines.push_back({ids[0], ids[1]});
+          } else if (type == 2) {
+            index = static_cast<int>(m.triangles.size());
             m.triangles.push_back({ids[0], ids[1], ids[2]});
             m.triangle_groups.push_back(group);
           } else if (type == 4) {
             if (tet_volume(m.nodes[ids[0]], m.nodes[ids[1]], m.nodes[ids[2]], m.nodes[ids[3]]) < 0)
               std::swap(ids[2], ids[3]);
+            index = static_cast<int>(m.tets.size());
             m.tets.push_back(ids);
             m.tet_groups.push_back(group);
+          }
+          for (int p : phys) {
+            GmshGroup& g = groups[{dim, p}];
+            g.elements.push_back(index);
+            g.nodes.insert(g.nodes.end(), ids.begin(), ids.begin() + nn);
           }
         }
       }
@@ -207,7 +232,37 @@ GmshMesh parse_gmsh(const std::string& text, const std::string& file_name) {
   if (!have_format) in.fail_at(1, "no $MeshFormat section");
   if (!have_nodes) in.fail_at(1, "no $Nodes section");
   if (m.triangles.empty() && m.tets.empty()) in.fail_at(1, "no triangles or tetrahedra");
+  for (auto& [key, g] : groups) {
+    g.dim = key.first;
+    g.tag = key.second;
+    auto n = names.find(key);
+    g.name = n != names.end() ? n->second : std::to_string(g.tag);
+    std::sort(g.nodes.begin(), g.nodes.end());
+    g.nodes.erase(std::unique(g.nodes.begin(), g.nodes.end()), g.nodes.end());
+    m.groups.push_back(std::move(g));
+  }
   return m;
+}
+
+const char* GmshGroup::kind() const {
+  static const char* kinds[] = {"point", "line", "surface", "volume"};
+  return dim >= 0 && dim < 4 ? kinds[dim] : "unknown";
+}
+
+std::vector<const GmshGroup*> GmshMesh::find_groups(const std::string& name) const {
+  std::vector<const GmshGroup*> found;
+  for (const auto& g : groups)
+    if (g.name == name) found.push_back(&g);
+  return found;
+}
+
+std::string GmshMesh::describe_groups() const {
+  if (groups.empty()) return "the mesh has no physical groups (add Physical ... in Gmsh)";
+  std::string s;
+  for (const auto& g : groups)
+    s += (s.empty() ? "" : ", ") + g.name + " (" + g.kind() + ", " +
+         std::to_string(g.nodes.size()) + (g.nodes.size() == 1 ? " node)" : " nodes)");
+  return s;
 }
 
 GmshMesh read_gmsh(const std::filesystem::path& file) {

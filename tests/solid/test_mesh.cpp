@@ -163,3 +163,88 @@ TEST(Gmsh, RejectsUnsupportedElements) {
   bad.replace(bad.find("3 1 4 1"), 7, "3 1 9 1");
   EXPECT_THROW(parse_gmsh(bad, "t.msh"), lbfea::coupling::InputError);
 }
+
+namespace {
+// Two triangles (the unit square, z = 0) with a point, a line and the surface in physical groups:
+// point group 1 "corner" and line group 1 "edge" share tag 1 in different dimensions (Gmsh numbers
+// physical groups per dimension); the line entity is also in line group 5, which has no name.
+const char* kSquareGroups = R"($MeshFormat
+4.1 0 8
+$EndMeshFormat
+$PhysicalNames
+3
+0 1 "corner"
+1 1 "edge"
+2 2 "face"
+$EndPhysicalNames
+$Entities
+1 1 1 0
+1 1 0 0 1 1
+1 1 0 0 1 1 0 2 1 5 0
+1 0 0 0 1 1 0 1 2 0
+$EndEntities
+$Nodes
+1 4 1 4
+2 1 0 4
+1
+2
+3
+4
+0 0 0
+1 0 0
+1 1 0
+0 1 0
+$EndNodes
+$Elements
+3 4 1 4
+0 1 15 1
+1 2
+1 1 1 1
+2 2 3
+2 1 2 2
+3 1 2 3
+4 1 3 4
+$EndElements
+)";
+}  // namespace
+
+// Guards: points (type 15) and lines (type 1) are kept with their groups; a group per (dimension,
+// physical tag), each with its elements and sorted node set; an entity in two physical groups
+// belongs to both; a group without a name is named by its tag.
+TEST(Gmsh, KeepsPointAndLineGroupsPerDimension) {
+  GmshMesh m = parse_gmsh(kSquareGroups, "square.msh");
+  ASSERT_EQ(m.points.size(), 1u);
+  EXPECT_EQ(m.points[0], 1);
+  ASSERT_EQ(m.lines.size(), 1u);
+  EXPECT_EQ(m.lines[0], (std::array<int, 2>{1, 2}));
+  ASSERT_EQ(m.triangles.size(), 2u);
+  ASSERT_EQ(m.groups.size(), 4u);  // corner (0, 1), edge (1, 1), "5" (1, 5), face (2, 2)
+  auto one = [&](const std::string& name) {
+    auto g = m.find_groups(name);
+    EXPECT_EQ(g.size(), 1u) << name;
+    return g.empty() ? GmshGroup{} : *g.front();
+  };
+  const GmshGroup corner = one("corner"), edge = one("edge"), unnamed = one("5"),
+                  face = one("face");
+  EXPECT_EQ(corner.dim, 0);
+  EXPECT_STREQ(corner.kind(), "point");
+  EXPECT_EQ(corner.nodes, (std::vector<int>{1}));
+  EXPECT_EQ(edge.dim, 1);
+  EXPECT_EQ(edge.tag, 1);
+  EXPECT_EQ(edge.nodes, (std::vector<int>{1, 2}));
+  EXPECT_EQ(unnamed.nodes, edge.nodes);
+  EXPECT_EQ(face.dim, 2);
+  EXPECT_EQ(face.elements, (std::vector<int>{0, 1}));
+  EXPECT_EQ(face.nodes, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_TRUE(m.find_groups("nothing").empty());
+  EXPECT_NE(m.describe_groups().find("corner (point, 1 node)"), std::string::npos)
+      << m.describe_groups();
+}
+
+// Guards: an element block whose type does not match its entity's dimension (a line element
+// listed on a surface) is a malformed file, named by line.
+TEST(Gmsh, RejectsElementOfTheWrongDimension) {
+  std::string bad = kSquareGroups;
+  bad.replace(bad.find("1 1 1 1\n2 2 3"), 7, "2 1 1 1");
+  EXPECT_THROW(parse_gmsh(bad, "t.msh"), lbfea::coupling::InputError);
+}
