@@ -94,7 +94,8 @@ GroupConditions resolve_group_conditions(const Case& c, const GmshMesh* mesh,
                "refers to a Gmsh physical group, but the first [[solid.type]] is not a Gmsh mesh; "
                "use shape = \"gmsh\" with a gmsh_file that has physical groups");
   const CaseTable& s = c.table("solid");
-  if (!supports.empty() && s.given("supports"))
+  // "minimal" is the default (and what case.resolved.toml writes): the groups replace it.
+  if (!supports.empty() && s.string("supports") != "minimal")
     s.fail("supports",
            "is given together with [[solid.support]]: the groups give the supports; remove "
            "solid.supports (or the [[solid.support]] sections)");
@@ -150,17 +151,20 @@ GroupConditions resolve_group_conditions(const Case& c, const GmshMesh* mesh,
     const bool surface = g.dim == 2;
     const bool any = t.given("force") || t.given("traction") || t.given("pressure");
     if (!any) t.fail("group", "has no load; give force, traction or pressure");
-    for (const char* key : {"traction", "pressure"})
-      if (t.given(key) && !surface)
-        t.fail(key,
-               std::string("needs a surface group, but ") + g.name + " is a " + g.kind() +
-                   " group; use force (a total force) on it, or name a surface group; groups: " +
-                   mesh->describe_groups());
     const auto& f = t.reals("force");
     const auto& tr = t.reals("traction");
-    if (t.given("force")) gc.loads.add_force(*mesh, g, Vec3(f[0], f[1], f[2]));
-    if (t.given("traction")) gc.loads.add_traction(*mesh, g, Vec3(tr[0], tr[1], tr[2]));
-    if (t.given("pressure")) gc.loads.add_pressure(*mesh, g, t.real("pressure"));
+    const double p = t.real("pressure");
+    // Zero values (what case.resolved.toml writes for the unused keys) add nothing.
+    const bool has_traction = tr[0] != 0 || tr[1] != 0 || tr[2] != 0;
+    for (const auto& [key, used] : {std::pair{"traction", has_traction}, {"pressure", p != 0}})
+      if (used && !surface)
+        t.fail(key, std::string("needs a surface group, but ") + g.name + " is a " + g.kind() +
+                        " group; use force (a total force) on it, or name a surface group; "
+                        "groups: " +
+                        mesh->describe_groups());
+    if (f[0] != 0 || f[1] != 0 || f[2] != 0) gc.loads.add_force(*mesh, g, Vec3(f[0], f[1], f[2]));
+    if (has_traction) gc.loads.add_traction(*mesh, g, Vec3(tr[0], tr[1], tr[2]));
+    if (p != 0) gc.loads.add_pressure(*mesh, g, p);
     note(gc, g, false);
   }
   return gc;

@@ -63,7 +63,7 @@ void add_solid_sections(coupling::Schema& schema) {
       .help(
           "static analysis: minimal = 3-2-1 supports removing rigid motion only; "
           "simply_supported_edges = plate edges w = 0 (in-plane and drilling DOFs held); "
-          "[[solid.support]] sections replace this key (giving both is an error)");
+          "[[solid.support]] sections replace the default (any other value with them is an error)");
   s.string("verify")
       .def("none")
       .choices(words<Study>())

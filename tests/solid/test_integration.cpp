@@ -267,3 +267,252 @@ TEST(SolidCases, ImpossiblePackingAndBadCsvRowExitTwo) {
   EXPECT_NE(err.find("cells.csv:3: y = \"2q\""), std::string::npos) << err;
   fs::remove_all(dir);
 }
+
+namespace {
+
+// lbfea-solid on cases/cantilever_tip_load.toml with --set overrides; the summary's metrics.
+nlohmann::json cantilever(const std::string& name, const std::string& sets) {
+  fs::path out = fresh_dir(name);
+  EXPECT_EQ(
+      run((kSource / "cases/cantilever_tip_load.toml").string() + " --out " + out.string() + sets),
+      0);
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  fs::remove_all(out);
+  return s["metrics"];
+}
+
+double tip_w(const nlohmann::json& m) {
+  return m["groups"]["tip"]["mean_displacement"][2].get<double>();
+}
+
+std::string mesh_set(const std::string& mesh) {
+  return " --set 'solid.type[0].gmsh_file=\"meshes/cantilever_" + mesh + ".msh\"'";
+}
+
+}  // namespace
+
+// Guards: the MacNeal-Harder straight cantilever (MacNeal & Harder 1985, FEAD 1, 3-20; length 6,
+// width 0.2, thickness 0.1, E = 1e7, unit tip load, clamped root) from Gmsh groups. Reference
+// P L^3 / (3 E I) = 0.432 (Euler-Bernoulli; their table: 0.4321).
+//  * nu = 0: plate and beam theory coincide, so 0.432 is the exact limit; the DKT error is
+//    O(h^2): measured -2.0e-3, -5.3e-4, -1.3e-4 on 6x1, 12x2, 24x4; the fitted order is
+//    accepted in [1.8, 2.2] and the finest within 0.05 %.
+//  * nu = 0.3 (the benchmark as published): the clamped root also holds the anticlastic
+//    curvature a beam ignores, and the corner singularity slows convergence to order ~1:
+//    measured -2.3 %, -1.2 %, -0.65 %; accepted within 3 % on 6x1 (the band MacNeal and Harder
+//    grade as passing) and 1 % on 24x4, each finer mesh closer.
+//  * equilibrium: the root's reaction balances the unit load to the solve's round-off (1e-6).
+TEST(SolidCases, CantileverTipLoadMatchesBeamTheory) {
+  const double ref = 0.432;
+  std::vector<double> h{1.0, 0.5, 0.25}, e0, e3;
+  for (const char* mesh : {"6x1", "12x2", "24x4"}) {
+    auto m0 =
+        cantilever(std::string("cant0-") + mesh, mesh_set(mesh) + " --set 'solid.type[0].nu=0.0'");
+    auto m3 = cantilever(std::string("cant3-") + mesh, mesh_set(mesh));
+    e0.push_back(std::abs(tip_w(m0) - ref) / ref);
+    e3.push_back((tip_w(m3) - ref) / ref);
+    EXPECT_NEAR(m3["reaction_force"][2].get<double>(), -1.0, 1e-6);
+    EXPECT_NEAR(m3["groups"]["root"]["reaction"][2].get<double>(), -1.0, 1e-6);
+    EXPECT_EQ(m3["groups"]["root"]["mean_displacement"][2].get<double>(), 0.0);
+  }
+  const double order = std::log(e0[0] / e0[2]) / std::log(h[0] / h[2]);
+  EXPECT_GT(order, 1.8);
+  EXPECT_LT(order, 2.2);
+  EXPECT_LT(e0[2], 5e-4);
+  EXPECT_LT(std::abs(e3[0]), 0.03);
+  EXPECT_LT(std::abs(e3[2]), 0.01);
+  EXPECT_LT(std::abs(e3[1]), std::abs(e3[0]));
+  EXPECT_LT(std::abs(e3[2]), std::abs(e3[1]));
+}
+
+namespace {
+// The cantilever case as a transient run: Newmark (beta 1/4) at dt = 0.01, about T_1 / 70 for
+// the first bending mode (T_1 = 2 pi / (3.516 sqrt(E I / (rho b t L^4))) = 0.705).
+std::string kTransient =
+    " --set solid.analysis='\"transient\"' --set solid.dt=0.01 --set run.steps=";
+}  // namespace
+
+// Guards: supports and group loads in a transient run. A unit tip force applied at t = 0 to the
+// cantilever at rest: undamped, the tip swings between 0 and twice the static deflection (one
+// dominant mode; measured peak 1.998 x static, midpoint -0.1 %), accepted within 2 % over 15 s
+// (21 periods); with Rayleigh damping 1 at omega_1 = 8.9 and at 89 it settles on the static
+// deflection (5 s: e^{-44} of the start; measured 4e-9 relative, accepted 1e-6).
+TEST(SolidCases, CantileverStepLoadOscillatesAboutTheStaticDeflection) {
+  const double w_static = tip_w(cantilever("cant-static", ""));
+  fs::path out = fresh_dir("cant-step");
+  ASSERT_EQ(run((kSource / "cases/cantilever_tip_load.toml").string() + " --out " + out.string() +
+                kTransient + "1500"),
+            0);
+  auto s = summary(out);
+  EXPECT_EQ(s["status"], "ok");
+  const auto& tip = s["metrics"]["groups"]["tip"];
+  const double lo = tip["mean_displacement_min"][2].get<double>();
+  const double hi = tip["mean_displacement_max"][2].get<double>();
+  EXPECT_NEAR(lo, 0.0, 1e-12);
+  EXPECT_NEAR(hi / w_static, 2.0, 0.02);
+  EXPECT_NEAR(0.5 * (lo + hi) / w_static, 1.0, 0.02);
+  EXPECT_TRUE(fs::exists(out / "groups.csv"));
+  fs::remove_all(out);
+
+  auto damped =
+      cantilever("cant-damped", kTransient +
+                                    "500 --set 'solid.type[0].damping_ratios=[1.0, 1.0]' --set "
+                                    "'solid.type[0].damping_frequencies=[8.9, 89.0]'");
+  EXPECT_NEAR(tip_w(damped) / w_static, 1.0, 1e-6);
+}
+
+namespace {
+
+// A one-tetrahedron solid whose faces form the surface group "face" and whose apex is the point
+// group "apex".
+const char* kTetGroups = R"($MeshFormat
+4.1 0 8
+$EndMeshFormat
+$PhysicalNames
+3
+0 1 "apex"
+2 2 "face"
+3 3 "body"
+$EndPhysicalNames
+$Entities
+1 0 1 1
+1 0 0 1 1 1
+1 0 0 0 1 1 0 1 2 0
+1 0 0 0 1 1 1 1 3 0
+$EndEntities
+$Nodes
+1 4 1 4
+3 1 0 4
+1
+2
+3
+4
+0 0 0
+1 0 0
+0 1 0
+0 0 1
+$EndNodes
+$Elements
+3 3 1 3
+0 1 15 1
+1 4
+2 1 2 1
+2 1 3 2
+3 1 4 1
+3 1 2 3 4
+$EndElements
+)";
+
+// Runs the cantilever case with `extra` appended to a copy of it; returns the exit status and
+// stderr.
+int bad_cantilever(const std::string& name, const std::string& replace_from,
+                   const std::string& extra, std::string& err, const std::string& sets = "") {
+  fs::path dir = fresh_dir(name);
+  std::ifstream in(kSource / "cases/cantilever_tip_load.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  if (!replace_from.empty()) text = text.substr(0, text.find(replace_from));
+  text += extra;
+  const std::string mesh = (kSource / "cases/meshes/cantilever_12x2.msh").string();
+  text.replace(text.find("meshes/cantilever_12x2.msh"), 26, mesh);
+  write(dir / "c.toml", text);
+  const int rc = run((dir / "c.toml").string() + " --out " + (dir / "out").string() + sets, &err);
+  fs::remove_all(dir);
+  return rc;
+}
+
+}  // namespace
+
+// Guards: the resolved case of a group run (every default written, supports = "minimal" and zero
+// tractions included) means the same: the gmsh type's resolved fit key aside (an older rule of
+// solid.type.fit for gmsh meshes rejects it; dropped here), it reruns to the same tip deflection.
+TEST(SolidCases, CantileverResolvedCaseReruns) {
+  fs::path out = fresh_dir("cant-resolved");
+  ASSERT_EQ(run((kSource / "cases/cantilever_tip_load.toml").string() + " --out " + out.string()),
+            0);
+  std::ifstream in(out / "case.resolved.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const auto fit = text.find("\nfit = ");
+  ASSERT_NE(fit, std::string::npos);
+  text.erase(fit + 1, text.find('\n', fit + 1) - fit);
+  text.replace(text.find("meshes/cantilever_12x2.msh"), 26,
+               (kSource / "cases/meshes/cantilever_12x2.msh").string());
+  write(out / "again.toml", text);
+  std::string err;
+  ASSERT_EQ(run((out / "again.toml").string() + " --out " + (out / "again").string(), &err), 0)
+      << err;
+  EXPECT_EQ(tip_w(summary(out)["metrics"]), tip_w(summary(out / "again")["metrics"]));
+  fs::remove_all(out);
+}
+
+// Guards: each misuse of the group keys is an input error (exit 2) naming the file, line and
+// key, and where a group is wrong, the groups the mesh has.
+TEST(SolidCases, GroupConditionErrorsExitTwo) {
+  std::string err;
+  // An unknown group: the mesh's groups are listed.
+  EXPECT_EQ(bad_cantilever("g-unknown", "",
+                           "[[solid.support]]\ngroup = \"rooot\"\nfix = [\"ux\"]\n", err),
+            2);
+  EXPECT_NE(err.find("c.toml:"), std::string::npos) << err;
+  EXPECT_NE(err.find("solid.support.group"), std::string::npos) << err;
+  EXPECT_NE(err.find("root (line, 3 nodes)"), std::string::npos) << err;
+  EXPECT_NE(err.find("tip_corner (point, 1 node)"), std::string::npos) << err;
+  // A traction on a line group.
+  EXPECT_EQ(bad_cantilever("g-kind", "",
+                           "[[solid.load.group]]\ngroup = \"tip\"\ntraction = [0, 0, 1]\n", err),
+            2);
+  EXPECT_NE(err.find("solid.load.group.traction"), std::string::npos) << err;
+  EXPECT_NE(err.find("needs a surface group"), std::string::npos) << err;
+  // An unknown component.
+  EXPECT_EQ(
+      bad_cantilever("g-comp", "", "[[solid.support]]\ngroup = \"tip\"\nfix = [\"uw\"]\n", err), 2);
+  EXPECT_NE(err.find("solid.support.fix"), std::string::npos) << err;
+  // solid.supports (other than its default, "minimal", which the groups replace) as well as
+  // [[solid.support]].
+  EXPECT_EQ(
+      bad_cantilever("g-both", "", "", err, " --set solid.supports='\"simply_supported_edges\"'"),
+      2);
+  EXPECT_NE(err.find("solid.supports"), std::string::npos) << err;
+  EXPECT_NE(err.find("together with [[solid.support]]"), std::string::npos) << err;
+  // Supports that leave rigid motion in a static run: the root's translations only leave the
+  // turn about the root edge (the y axis through x = 0).
+  EXPECT_EQ(bad_cantilever("g-rigid", "[[solid.support]]",
+                           "[[solid.support]]\ngroup = \"root\"\nfix = [\"ux\", \"uy\", \"uz\"]\n"
+                           "[[solid.load.group]]\ngroup = \"tip\"\nforce = [0, 0, 1]\n",
+                           err),
+            2);
+  EXPECT_NE(err.find("1 rigid motion(s) free"), std::string::npos) << err;
+  EXPECT_NE(err.find("rotation about the axis (0, "), std::string::npos) << err;
+  // A prescribed value on a component that is not held.
+  EXPECT_EQ(bad_cantilever("g-value", "[[solid.support]]",
+                           "[[solid.support]]\ngroup = \"root\"\nfix = [\"ux\", \"uy\", \"uz\", "
+                           "\"rx\", \"ry\"]\nrotation = [0, 0, 0.1]\n",
+                           err),
+            2);
+  EXPECT_NE(err.find("solid.support.rotation"), std::string::npos) << err;
+  EXPECT_NE(err.find("add \"rz\""), std::string::npos) << err;
+
+  // A rotation held on a tetrahedral mesh; a traction on its point group.
+  fs::path dir = fresh_dir("g-tet");
+  write(dir / "tet.msh", kTetGroups);
+  const std::string head =
+      "[run]\nsteps = 0\n[solid]\nanalysis = \"static\"\n[[solid.type]]\nname = \"t\"\n"
+      "kind = \"solid\"\nshape = \"gmsh\"\ngmsh_file = \"tet.msh\"\n";
+  write(dir / "rot.toml", head + "[[solid.support]]\ngroup = \"face\"\nfix = [\"ux\", \"rx\"]\n");
+  EXPECT_EQ(run((dir / "rot.toml").string() + " --out " + (dir / "o1").string(), &err), 2);
+  EXPECT_NE(err.find("rot.toml:12"), std::string::npos) << err;
+  EXPECT_NE(err.find("no rotational DOFs"), std::string::npos) << err;
+  write(dir / "pt.toml", head + "[[solid.load.group]]\ngroup = \"apex\"\npressure = 1.0\n");
+  EXPECT_EQ(run((dir / "pt.toml").string() + " --out " + (dir / "o2").string(), &err), 2);
+  EXPECT_NE(err.find("apex is a point group"), std::string::npos) << err;
+  // The same tet clamped on its face and pulled at the apex by a total force: runs, and the
+  // face's reaction balances it.
+  write(dir / "ok.toml", head +
+                             "[[solid.support]]\ngroup = \"face\"\nfix = [\"ux\", \"uy\", \"uz\"]\n"
+                             "[[solid.load.group]]\ngroup = \"apex\"\nforce = [0, 0, 0.01]\n");
+  ASSERT_EQ(run((dir / "ok.toml").string() + " --out " + (dir / "o3").string(), &err), 0) << err;
+  auto s = summary(dir / "o3");
+  EXPECT_NEAR(s["metrics"]["groups"]["face"]["reaction"][2].get<double>(), -0.01, 1e-12);
+  EXPECT_GT(s["metrics"]["groups"]["apex"]["mean_displacement"][2].get<double>(), 0.0);
+  fs::remove_all(dir);
+}
