@@ -89,6 +89,12 @@ std::vector<double> ContactLoads::evaluate(const ParticleSystem& sys, long step)
          b.closed ? std::span<const std::int32_t>(b.triangles) : std::span<const std::int32_t>(),
          radius_[std::size_t(p)]});
   }
+  // The surfaces the last evaluation saw: a step's accepted iterate is the next step's start,
+  // so its answer there is the one already found (the same positions and velocities, bit for bit).
+  if (!seen_x_.empty() && x == seen_x_ && v == seen_v_) {
+    fig_.search_s += since(t0);
+    return seen_answer_;
+  }
   const auto& links = model_->evaluate(bodies, step);
   std::vector<std::vector<proto::Link>> per(static_cast<std::size_t>(n));
   for (const contact::ContactLink& l : links) {
@@ -123,6 +129,10 @@ std::vector<double> ContactLoads::evaluate(const ParticleSystem& sys, long step)
   fig_.contact_links_max = std::max(fig_.contact_links_max, s.contact_links);
   fig_.min_gap = std::min(fig_.min_gap, s.min_gap);
   fig_.search_s += since(t0);
+  pairs_ = s.pairs;
+  seen_x_ = std::move(x);
+  seen_v_ = std::move(v);
+  seen_answer_ = flat;
   return flat;
 }
 
@@ -148,7 +158,7 @@ void ContactLoads::step(ParticleSystem& sys, const std::vector<NodalForces>& flu
   ++fig_.steps;
   const long next = step + long(std::lround(sys.dt()));
   std::vector<double> at_t = evaluate(sys, step);
-  if (model_->summary().pairs == 0) {
+  if (pairs_ == 0) {
     // No two bodies (nor a body and a wall) within a link of each other: a link at t + 1 would
     // need a gap to close from a link length to below it in one step, where the force of (2.16) is
     // still zero (it vanishes at g = |c|). One plain step, no copy of the state.

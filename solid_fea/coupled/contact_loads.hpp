@@ -71,6 +71,11 @@ class ContactLoads {
   ParticleSystem start_;
   std::vector<NodalForces> loaded_;
   std::vector<double> used_;
+  // The last evaluation: the surfaces it saw, its answer and its pair count (evaluate returns
+  // the answer again for the same surfaces: the next step's first evaluation is the last one).
+  std::vector<Eigen::Matrix3Xd> seen_x_, seen_v_;
+  std::vector<double> seen_answer_;
+  std::int64_t pairs_ = 0;
   // Figures for the summary (one trivially copyable block: a checkpoint saves it whole).
   struct Figures {
     long steps = 0, steps_with_links = 0, iterations = 0, iterations_max = 0, unconverged = 0;
