@@ -4,9 +4,11 @@
 // sphere and a plane (Brenner 1961 / Cox & Brenner 1967). These are geometry only: no fluid, the
 // surfaces are fine icospheres (fluid_lbm/particle/icosphere.hpp) moved by hand.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/errors/errors.hpp"
@@ -348,4 +350,52 @@ TEST(NearContact, OverlapIsDiagnosed) {
     EXPECT_EQ(e.check(), "wall overlap");
     EXPECT_NE(e.where().find("y_low wall"), std::string::npos);
   }
+}
+
+// The pairs are searched in parallel, each into its own list, and put together in pair order
+// (coupling_protocol/contact/near_contact.cpp, evaluate): eight spheres of a jittered cubic array
+// in a periodic box, every one within a link of its neighbours and their images (24 pairs),
+// moving differently, give the same links, in the same order, with the same forces and the same
+// summary on one and on two threads.
+TEST(NearContact, SameLinksOnOneAndTwoThreads) {
+  const double R = 5.0, pitch = 10.6;
+  const coupling::protocol::Region region =
+      coupling::protocol::Region::whole({21, 21, 21}, {true, true, true});
+  std::vector<Body> bodies;
+  std::vector<std::span<const std::int32_t>> topo;
+  for (int i = 0; i < 8; ++i) {
+    const Vec j = halton(i + 3);
+    const Vec c{2.0 + pitch * (i & 1) + 0.3 * j[0], 2.0 + pitch * ((i >> 1) & 1) + 0.3 * j[1],
+                2.0 + pitch * ((i >> 2) & 1) + 0.3 * j[2]};
+    bodies.emplace_back(3, R, c,
+                        Vec{1e-3 * (j[1] - 0.5), 1e-3 * (j[2] - 0.5), 1e-3 * (j[0] - 0.5)});
+  }
+  for (const Body& b : bodies) topo.push_back(b.mesh.triangles);
+  std::vector<Surface> surfaces;
+  for (const Body& b : bodies) surfaces.push_back(b.surface());
+  auto run = [&](int threads) {
+    omp_set_num_threads(threads);
+    NearContact nc(lubrication_only(), Box::from_region(region), kMu, 1.0, topo);
+    const auto links = nc.evaluate(surfaces, 0);
+    return std::make_pair(links, nc.summary());
+  };
+  const auto [one, s1] = run(1);
+  const auto [two, s2] = run(2);
+  omp_set_num_threads(2);
+  EXPECT_GT(s1.pairs, 8);
+  EXPECT_GT(s1.links, 100);
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t k = 0; k < one.size(); ++k) {
+    const auto &a = one[k], &b = two[k];
+    ASSERT_TRUE(a.a == b.a && a.b == b.b && a.c == b.c && a.gap == b.gap &&
+                a.on_a.triangle == b.on_a.triangle && a.on_a.xi == b.on_a.xi &&
+                a.on_b.triangle == b.on_b.triangle && a.on_b.eta == b.on_b.eta &&
+                a.force == b.force)
+        << "link " << k;
+  }
+  EXPECT_EQ(s1.pairs, s2.pairs);
+  EXPECT_EQ(s1.links, s2.links);
+  EXPECT_EQ(s1.min_gap, s2.min_gap);
+  EXPECT_EQ(s1.min_a, s2.min_a);
+  EXPECT_EQ(s1.min_b, s2.min_b);
 }
