@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -280,4 +281,39 @@ TEST(Rigid, TetheredBodyIsANewmarkOscillator) {
       EXPECT_LT(sys.strain_energy(0) + sys.kinetic_energy(0), 1e-6 * e0);
     }
   }
+}
+
+// Guards the per-step blow-up check (ParticleSystem::check_state, used by the coupled solid's
+// guard every step): it sweeps the row-major state blocks of all particles at once, so it must
+// still attribute a non-finite value, and the largest displacement, to the right particle. Three
+// particles of one type: a NaN velocity in the second and a displacement of 0.7 in the third's
+// last DOF are found there and nowhere else; an Inf displacement reads as not finite too.
+TEST(Particle, StateCheckFindsTheParticle) {
+  SurfaceMesh m = sphere_surface(5.0, 2.5);
+  FeTypeOptions opt;
+  opt.newmark.dt = 0.05;
+  auto type =
+      std::make_shared<FeParticleType>("s", FeModel::shell_model(m, shell()), m.triangles, opt);
+  ParticleSystem sys(1);
+  const int t = sys.add_type(type);
+  for (int p = 0; p < 3; ++p) sys.add_particle(t, {Vec3(20.0 * p, 0, 0)});
+  sys.step({});
+  const long n = sys.body_displacement(0).size();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n), v = Eigen::VectorXd::Zero(n);
+  v[n / 2] = std::numeric_limits<double>::quiet_NaN();
+  sys.set_body_state(1, x, v);
+  v[n / 2] = 0.0;
+  x[n - 1] = -0.7;
+  sys.set_body_state(2, x, v);
+  auto k = sys.check_state();
+  ASSERT_EQ(k.size(), 3u);
+  EXPECT_TRUE(k[0].finite);
+  EXPECT_FALSE(k[1].finite);
+  EXPECT_TRUE(k[2].finite);
+  EXPECT_LT(k[0].max_displacement, 1e-3);
+  EXPECT_EQ(k[2].max_displacement, 0.7);
+  x[n - 1] = std::numeric_limits<double>::infinity();
+  sys.set_body_state(0, x, v);
+  k = sys.check_state();
+  EXPECT_FALSE(k[0].finite);
 }
