@@ -12,7 +12,19 @@ namespace lbfea::solid {
 std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& rows,
                                               const coupling::protocol::FlowScales& flow) {
   std::map<long, double> sum;  // step -> sum of S12 over the particles
-  for (const ParticleRow& r : rows) sum[r.step] += r.stresslet(0, 1);
+  struct Shape {
+    double D = 0.0, order = 0.0;
+    long n = 0;
+  };
+  std::map<long, Shape> shape;  // step -> sums over the closed particles
+  for (const ParticleRow& r : rows) {
+    sum[r.step] += r.stresslet(0, 1);
+    if (r.area <= 0.0) continue;  // an open plate: no enclosed shape
+    Shape& s = shape[r.step];
+    s.D += r.D;
+    s.order += std::cos(2.0 * r.inclination_deg * M_PI / 180.0);
+    ++s.n;
+  }
   const double mu = flow.viscosity, gammadot = flow.shear_rate;
   const double volume = double(flow.nx) * double(flow.ny) * double(flow.nz);
   std::vector<BulkStressRow> series;
@@ -24,6 +36,12 @@ std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& ro
     b.sum_S12 = s12;
     b.sigma12 = mu * gammadot + s12 / volume;
     b.mu_r = b.sigma12 / (mu * gammadot);
+    const auto it = shape.find(step);
+    if (it != shape.end() && it->second.n > 0) {
+      b.particles = it->second.n;
+      b.mean_D = it->second.D / double(it->second.n);
+      b.orientation_order = it->second.order / double(it->second.n);
+    }
     series.push_back(b);
   }
   return series;
@@ -61,11 +79,11 @@ BlockAverage block_average(const std::vector<double>& v, int blocks) {
 
 void write_bulk_stress_csv(const std::filesystem::path& file,
                            const std::vector<BulkStressRow>& series) {
-  std::string text = "step,strain,sum_S12,sigma12,mu_r\n";
-  char buf[256];
+  std::string text = "step,strain,sum_S12,sigma12,mu_r,mean_taylor_D,orientation_order\n";
+  char buf[320];
   for (const BulkStressRow& b : series) {
-    std::snprintf(buf, sizeof buf, "%ld,%.8g,%.10g,%.10g,%.10g\n", b.step, b.strain, b.sum_S12,
-                  b.sigma12, b.mu_r);
+    std::snprintf(buf, sizeof buf, "%ld,%.8g,%.10g,%.10g,%.10g,%.8g,%.8g\n", b.step, b.strain,
+                  b.sum_S12, b.sigma12, b.mu_r, b.mean_D, b.orientation_order);
     text += buf;
   }
   coupling::write_file_atomically(file, text);
@@ -73,13 +91,16 @@ void write_bulk_stress_csv(const std::filesystem::path& file,
 
 nlohmann::json bulk_stress_report(const std::vector<BulkStressRow>& series, long from,
                                   const coupling::protocol::FlowScales& flow) {
-  std::vector<double> mu_r, sigma;
+  std::vector<double> mu_r, sigma, D, order;
   for (const BulkStressRow& b : series)
     if (b.step >= from) {
       mu_r.push_back(b.mu_r);
       sigma.push_back(b.sigma12);
+      D.push_back(b.mean_D);
+      order.push_back(b.orientation_order);
     }
   const BlockAverage m = block_average(mu_r, kBlocks), s = block_average(sigma, kBlocks);
+  const BlockAverage d = block_average(D, kBlocks), o = block_average(order, kBlocks);
   const double block_strain =
       m.blocks > 0 && series.size() > 1
           ? flow.shear_rate * double(series[1].step - series[0].step) * double(m.samples / m.blocks)
@@ -88,6 +109,10 @@ nlohmann::json bulk_stress_report(const std::vector<BulkStressRow>& series, long
           {"mu_r_standard_error", m.standard_error},
           {"sigma12", s.mean},
           {"sigma12_standard_error", s.standard_error},
+          {"mean_taylor_D", d.mean},
+          {"mean_taylor_D_standard_error", d.standard_error},
+          {"orientation_order", o.mean},
+          {"orientation_order_standard_error", o.standard_error},
           {"blocks", m.blocks},
           {"samples", m.samples},
           {"block_strain", block_strain},

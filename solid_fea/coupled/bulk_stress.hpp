@@ -1,6 +1,8 @@
 // The bulk stress of a sheared suspension (paper 3.5; Batchelor 1970) from the particles'
 // stresslets, and the relative viscosity it gives:
 //   Sigma = -p I + 2 mu <E> + (1/V) sum_p S_p,   mu_r = Sigma_12 / (mu gammadot)
+// (bulk_stress.csv also holds the suspension's mean deformation and orientation order per step,
+// see BulkStressRow)
 //         = 1 + sum_p S12_p / (mu gammadot V),
 // with <E12> = gammadot / 2 the box-mean strain rate, V the box volume (lattice units) and S_p
 // the stresslet (3.4) of particles.csv (membranes with their interior viscosity counted,
@@ -34,6 +36,15 @@ struct BulkStressRow {
   double sum_S12 = 0.0;  ///< sum over particles of S12 (lattice units)
   double sigma12 = 0.0;  ///< mu gammadot + sum_S12 / V
   double mu_r = 0.0;     ///< sigma12 / (mu gammadot)
+  // The suspension's shape, over its closed particles (membranes, cells, solids; not an
+  // oscillator's plate): the mean Taylor deformation D = (L - B)/(L + B) in the flow-shear plane
+  // and the in-plane orientation order <cos 2 theta>, theta the inclination of each particle's long
+  // axis to the flow (1: all along the flow, -1: all along the shear direction, 0: no order).
+  // A particle without a long axis (a sphere at rest, D = 0) has no inclination: its term is
+  // round-off's, as in the first rows of a capsule run.
+  double mean_D = 0.0;
+  double orientation_order = 0.0;
+  long particles = 0;  ///< closed particles in the means
 };
 
 struct BlockAverage {

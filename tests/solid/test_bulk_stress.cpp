@@ -42,6 +42,36 @@ TEST(BulkStress, SumsTheParticlesOfAStepAndGivesEinsteinForDiluteSpheres) {
   EXPECT_NEAR(series[0].sigma12, flow.viscosity * flow.shear_rate * series[0].mu_r, 1e-18);
 }
 
+// The suspension's shape per step, over its closed particles (area > 0; an open plate is left
+// out): two cells with D = 0.1 and 0.3 inclined at 0 and 30 degrees give mean D 0.2 and
+// <cos 2 theta> = (1 + 0.5) / 2 = 0.75; at the next step, inclined at 45 and -45 degrees,
+// order 0; the open plate's row changes neither.
+TEST(BulkStress, MeanDeformationAndOrientationOrderOverTheClosedParticles) {
+  lbfea::coupling::protocol::FlowScales flow;
+  flow.viscosity = 0.1;
+  flow.shear_rate = 1e-3;
+  flow.nx = flow.ny = flow.nz = 40;
+  auto cell = [](long step, long p, double D, double deg) {
+    ParticleRow r = row(step, p, 0.0);
+    r.area = 100.0;
+    r.D = D;
+    r.inclination_deg = deg;
+    return r;
+  };
+  ParticleRow plate = row(10, 2, 0.0);
+  plate.D = 0.9;
+  plate.inclination_deg = 90.0;
+  const std::vector<ParticleRow> rows = {cell(10, 0, 0.1, 0.0), cell(10, 1, 0.3, 30.0), plate,
+                                         cell(20, 0, 0.2, 45.0), cell(20, 1, 0.2, -45.0)};
+  const auto series = bulk_stress_series(rows, flow);
+  ASSERT_EQ(series.size(), 2u);
+  EXPECT_EQ(series[0].particles, 2);
+  EXPECT_NEAR(series[0].mean_D, 0.2, 1e-15);
+  EXPECT_NEAR(series[0].orientation_order, 0.75, 1e-15);
+  EXPECT_NEAR(series[1].mean_D, 0.2, 1e-15);
+  EXPECT_NEAR(series[1].orientation_order, 0.0, 1e-15);
+}
+
 // Block averaging: eight blocks of two whose means are 0..7 have mean 3.5 and a standard error of
 // sqrt(var / 8), var = 6 (the sample variance of 0..7); a remainder at the start is left out of
 // the error but kept in the mean; a single sample has no error (NaN).
