@@ -29,7 +29,10 @@ using coupling::CaseTable;
 using coupling::InputError;
 using nlohmann::json;
 
-void add_solid_sections(coupling::Schema& schema) {
+namespace {
+
+/// [solid]: the analysis, the time integration and the solver.
+void add_solver_keys(coupling::Schema& schema) {
   auto& s = schema.section("solid", "the finite-element particle solver (lbfea-solid)");
   s.string("analysis")
       .def(to_string(Analysis::Transient))
@@ -88,7 +91,10 @@ void add_solid_sections(coupling::Schema& schema) {
       .at_least(20)
       .help("shell_breathing: transient steps per period");
   s.real("breathing_periods").def(6.0).at_least(2).help("shell_breathing: periods to run");
+}
 
+/// [[solid.type]]: a particle type's mesh and material.
+void add_type_section(coupling::Schema& schema) {
   auto& t = schema.section("solid.type", "a particle type (mesh, material); repeat for several")
                 .repeated();
   t.string("name").required().help("name the particles refer to");
@@ -182,7 +188,10 @@ void add_solid_sections(coupling::Schema& schema) {
       .length(2)
       .dimension(coupling::units::dim::Rate)
       .help("circular frequencies omega1, omega2 where the ratios apply");
+}
 
+/// [[solid.particle]] (and the placement sections), [solid.load].
+void add_particle_and_load_sections(coupling::Schema& schema) {
   auto& p = schema.section("solid.particle", "one particle; repeat for several").repeated();
   p.string("type").required().help("name of a [[solid.type]]");
   p.reals("position")
@@ -228,6 +237,14 @@ void add_solid_sections(coupling::Schema& schema) {
       .dimension(coupling::units::dim::Force)
       .help("force on each listed node (lab frame)");
   add_group_sections(schema);
+}
+
+}  // namespace
+
+void add_solid_sections(coupling::Schema& schema) {
+  add_solver_keys(schema);
+  add_type_section(schema);
+  add_particle_and_load_sections(schema);
 }
 
 coupling::Schema solid_schema() {

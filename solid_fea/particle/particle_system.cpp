@@ -437,7 +437,6 @@ Eigen::Matrix3Xd ParticleSystem::velocities(long p) const {
 
 std::vector<ParticleSystem::StateCheck> ParticleSystem::check_state() const {
   std::vector<StateCheck> out(particles_.size());
-  auto finite3 = [](const Vec3& a) { return a.allFinite(); };
   for (std::size_t g = 0; g < fe_.size(); ++g) {
     const FeGroup& G = fe_[g];
     const std::vector<long>& ids = fe_ids_[g];
@@ -459,8 +458,8 @@ std::vector<ParticleSystem::StateCheck> ParticleSystem::check_state() const {
       StateCheck& k = out[std::size_t(ids[std::size_t(c)])];
       k.finite = sum[std::size_t(c)] == 0.0 && G.poses[std::size_t(c)].centre.allFinite() &&
                  G.poses[std::size_t(c)].rotation.allFinite() &&
-                 finite3(G.rigid[std::size_t(c)].momentum) &&
-                 finite3(G.rigid[std::size_t(c)].angular_momentum);
+                 G.rigid[std::size_t(c)].momentum.allFinite() &&
+                 G.rigid[std::size_t(c)].angular_momentum.allFinite();
       k.max_displacement = xmax[std::size_t(c)];
     }
   }
@@ -470,7 +469,7 @@ std::vector<ParticleSystem::StateCheck> ParticleSystem::check_state() const {
     for (std::size_t c = 0; c < ids.size(); ++c) {
       StateCheck& k = out[std::size_t(ids[c])];
       k.finite = G.poses[c].centre.allFinite() && G.poses[c].rotation.allFinite() &&
-                 finite3(G.velocity[c]) && finite3(G.angular_momentum[c]) &&
+                 G.velocity[c].allFinite() && G.angular_momentum[c].allFinite() &&
                  (G.s.empty() || (std::isfinite(G.s[c]) && std::isfinite(G.sdot[c])));
     }
   }

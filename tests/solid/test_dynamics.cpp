@@ -56,6 +56,14 @@ std::vector<double> energies(const SparseMatrix& K, const SparseMatrix& M, Newma
   return e;
 }
 
+/// The shell sphere of the particle tests: R = 5, l_FEA 2.5, dt 0.05.
+std::shared_ptr<FeParticleType> sphere_shell_type() {
+  SurfaceMesh m = sphere_surface(5.0, 2.5);
+  FeTypeOptions opt;
+  opt.newmark.dt = 0.05;
+  return std::make_shared<FeParticleType>("s", FeModel::shell_model(m, shell()), m.triangles, opt);
+}
+
 }  // namespace
 
 // Guards: undamped average-acceleration Newmark (beta = 1/4, gamma = 1/2) conserves
@@ -100,11 +108,7 @@ TEST(Newmark, LinearAccelerationStabilityLimit) {
 // the spin's centrifugal strain, relative size rho w^2 R^2 / E ~ 1e-6 here; we allow 1e-5), and its
 // centre moves at the initial velocity.
 TEST(Particle, FreeParticleKeepsMomentum) {
-  SurfaceMesh m = sphere_surface(5.0, 2.5);
-  FeTypeOptions opt;
-  opt.newmark.dt = 0.05;
-  auto type =
-      std::make_shared<FeParticleType>("s", FeModel::shell_model(m, shell()), m.triangles, opt);
+  auto type = sphere_shell_type();
   ParticleSystem sys(1);
   int t = sys.add_type(type);
   const Vec3 V(0.01, 0.02, -0.005), W(0.03, 0.01, 0.02);
@@ -123,26 +127,21 @@ TEST(Particle, FreeParticleKeepsMomentum) {
 // unstretched, the shell overshoots to twice the equilibrium strain: energy x4). A frame that let
 // the rotation leak into x would give strain of order the kinetic energy, growing with the angle.
 TEST(Particle, SpinningParticleHasOnlyCentrifugalStrain) {
-  SurfaceMesh m = sphere_surface(5.0, 2.5);
-  FeTypeOptions opt;
-  opt.newmark.dt = 0.05;
-  auto type =
-      std::make_shared<FeParticleType>("s", FeModel::shell_model(m, shell()), m.triangles, opt);
+  auto type = sphere_shell_type();
   const Eigen::Matrix3d J = type->frame_fit().J;
   auto worst_strain = [&](double w) {
     ParticleSystem sys(1);
     sys.add_particle(sys.add_type(type),
                      {Vec3::Zero(), Vec3::Zero(), Vec3(0.1, 0, 0), Vec3(0, 0, w)});
     double worst = 0;
-    const long steps =
-        static_cast<long>(std::lround(4.5 * M_PI / (w * opt.newmark.dt)));  // 2.25 turns
+    const long steps = static_cast<long>(std::lround(4.5 * M_PI / (w * sys.dt())));  // 2.25 turns
     for (long k = 0; k < steps; ++k) {
       sys.step({});
       worst = std::max(worst, sys.strain_energy(0));
     }
     // It turned with the body: the frame's angle is w t modulo 2 pi, up to the physical slowing
     // of the spin by the centrifugal stretch (inertia up by at most 4 eps: angle x (1 - 4 eps)).
-    const double total = w * steps * opt.newmark.dt, eps_w = w * w * 25.0 / 1000.0;
+    const double total = w * steps * sys.dt(), eps_w = w * w * 25.0 / 1000.0;
     Eigen::AngleAxisd turned(sys.pose(0).rotation);
     EXPECT_NEAR(turned.angle(), std::remainder(total, 2 * M_PI), 4 * eps_w * total + 1e-9);
     return worst;
@@ -289,11 +288,7 @@ TEST(Rigid, TetheredBodyIsANewmarkOscillator) {
 // particles of one type: a NaN velocity in the second and a displacement of 0.7 in the third's
 // last DOF are found there and nowhere else; an Inf displacement reads as not finite too.
 TEST(Particle, StateCheckFindsTheParticle) {
-  SurfaceMesh m = sphere_surface(5.0, 2.5);
-  FeTypeOptions opt;
-  opt.newmark.dt = 0.05;
-  auto type =
-      std::make_shared<FeParticleType>("s", FeModel::shell_model(m, shell()), m.triangles, opt);
+  auto type = sphere_shell_type();
   ParticleSystem sys(1);
   const int t = sys.add_type(type);
   for (int p = 0; p < 3; ++p) sys.add_particle(t, {Vec3(20.0 * p, 0, 0)});
