@@ -33,11 +33,14 @@ std::vector<LinkCut> find_cut_links(const LatticeExtent& L, const SurfaceView& s
             double q, b1, b2;
             bool forward, reverse;
             if (!f.cross_at(x, y, z, q, b1, b2, forward, reverse)) continue;
-            // Both ends must be on the lattice (a bounded face ends the link otherwise).
-            std::int64_t from, to;
-            if (!link_ends(L, x, y, z, i, from, to)) continue;
-            if (forward) cuts.push_back({from, i, static_cast<std::int32_t>(t), q, b1, b2});
-            if (reverse) cuts.push_back({to, o, static_cast<std::int32_t>(t), 1.0 - q, b1, b2});
+            // Both ends must be on the lattice (a wall face ends the link otherwise; across a
+            // Lees-Edwards face the link from the end on the lattice is kept).
+            SegmentLinks ends;
+            if (!segment_links(L, x, y, z, i, ends)) continue;
+            if (forward && ends.forward)
+              cuts.push_back({ends.from, i, static_cast<std::int32_t>(t), q, b1, b2});
+            if (reverse && ends.reverse)
+              cuts.push_back({ends.to, o, static_cast<std::int32_t>(t), 1.0 - q, b1, b2});
           }
         }
       }

@@ -35,6 +35,12 @@ namespace lbfea::fluid {
 struct LatticeExtent {
   int nx = 0, ny = 0, nz = 0;
   std::array<bool, 3> periodic{true, true, true};
+  /// Per non-periodic axis: its faces are Lees-Edwards faces (boundary/lees_edwards.hpp). A link
+  /// from a node of the lattice may then end beyond the face, in the displaced image box, where
+  /// its far end is no node: it is kept (the bounce-back needs only its start; the solver's far
+  /// slot is a ghost), with far node kAcrossShearedFace. A link that starts beyond the face is
+  /// none of this box's. Without sheared axes a link needs both ends on the lattice.
+  std::array<bool, 3> sheared{false, false, false};
   std::int64_t index(int x, int y, int z) const {
     return x + static_cast<std::int64_t>(nx) * (y + static_cast<std::int64_t>(ny) * z);
   }
@@ -46,6 +52,9 @@ struct SurfaceView {
   std::span<const std::int32_t> triangles;
   std::size_t triangle_count() const { return triangles.size() / 3; }
 };
+
+/// The far node of a link that leaves the lattice through a Lees-Edwards face.
+inline constexpr std::int64_t kAcrossShearedFace = -2;
 
 /// One cut link: from `node` along D3Q19 direction `dir` (1..18, d3q19::c's ordering), crossing
 /// `triangle` at node + q e_dir, at barycentric (1 - b1 - b2, b1, b2) of the triangle's nodes.

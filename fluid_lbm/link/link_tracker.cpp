@@ -101,7 +101,8 @@ double segment_triangle2(V3 p, V3 q, V3 a, V3 b, V3 c) {
 }
 
 bool same_lattice(const LatticeExtent& a, const LatticeExtent& b) {
-  return a.nx == b.nx && a.ny == b.ny && a.nz == b.nz && a.periodic == b.periodic;
+  return a.nx == b.nx && a.ny == b.ny && a.nz == b.nz && a.periodic == b.periodic &&
+         a.sheared == b.sheared;
 }
 
 }  // namespace
@@ -212,12 +213,13 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
                 continue;
             }
             if (segment_triangle2(p, axpy(p, 1.0, dir), a, b, c) > reach2) continue;
-            std::int64_t from, to;
-            if (!link_ends(L, x, y, z, i, from, to)) continue;
+            SegmentLinks ends;
+            if (!segment_links(L, x, y, z, i, ends)) continue;
             const std::uint32_t k = std::uint32_t(cand_.size());
             cand_.push_back({x, y, z, -1, -1});
-            raw.push_back({from * 32 + i, to, 2 * k});
-            raw.push_back({to * 32 + d3q19::opposite(i), from, 2 * k + 1});
+            if (ends.forward) raw.push_back({ends.from * 32 + i, ends.to, 2 * k});
+            if (ends.reverse)
+              raw.push_back({ends.to * 32 + d3q19::opposite(i), ends.from, 2 * k + 1});
           }
         }
       if (cand_.size() > begin)
@@ -233,10 +235,11 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
     Candidate& c = cand_[r.of / 2];
     (r.of % 2 == 0 ? c.forward : c.reverse) = std::int32_t(links_.size() - 1);
   }
-  // A candidate's two links are each other's reverse.
+  // A candidate's two links are each other's reverse (across a Lees-Edwards face only one of
+  // them is this box's: its reverse stays -1).
   for (const Candidate& c : cand_) {
-    links_[std::size_t(c.forward)].reverse = c.reverse;
-    links_[std::size_t(c.reverse)].reverse = c.forward;
+    if (c.forward >= 0) links_[std::size_t(c.forward)].reverse = c.reverse;
+    if (c.reverse >= 0) links_[std::size_t(c.reverse)].reverse = c.forward;
   }
   best_.resize(links_.size());
   out_index_.resize(links_.size());
@@ -270,8 +273,9 @@ const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const Surf
       // The crossing test first (most candidates fail it), then the search's pruning.
       if (!f.cross_at(c.x, c.y, c.z, q, b1, b2, forward, reverse) || !f.visits(c.x, c.y, c.z))
         continue;
-      if (forward) keep(best_[std::size_t(c.forward)], q, b1, b2, g.triangle);
-      if (reverse) keep(best_[std::size_t(c.reverse)], 1.0 - q, b1, b2, g.triangle);
+      if (forward && c.forward >= 0) keep(best_[std::size_t(c.forward)], q, b1, b2, g.triangle);
+      if (reverse && c.reverse >= 0)
+        keep(best_[std::size_t(c.reverse)], 1.0 - q, b1, b2, g.triangle);
     }
   }
   out_.clear();
@@ -290,7 +294,7 @@ const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const Surf
   far_.resize(out_.size());
   for (std::size_t k = 0; k < out_.size(); ++k) {
     const Link& l = links_[std::size_t(out_link_[k])];
-    reverse_[k] = out_index_[std::size_t(l.reverse)];
+    reverse_[k] = l.reverse < 0 ? -1 : out_index_[std::size_t(l.reverse)];
     far_[k] = l.far;
   }
   return out_;

@@ -45,7 +45,8 @@ class LinkTracker {
   /// For each link of the last find(): the index (in that result) of the reverse link, the link
   /// from its far node back along the opposite direction; -1 when that one is not cut.
   const std::vector<std::int32_t>& reverse() const { return reverse_; }
-  /// For each link of the last find(): its far node (wrapped), -1 beyond a bounded face.
+  /// For each link of the last find(): its far node (wrapped), kAcrossShearedFace beyond a
+  /// Lees-Edwards face.
   const std::vector<std::int64_t>& far() const { return far_; }
 
   std::int64_t rebuilds() const { return rebuilds_; }

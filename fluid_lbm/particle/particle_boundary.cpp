@@ -73,6 +73,10 @@ ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<Particl
               g.ny,
               g.nz,
               {fluid.faces.periodic(0), fluid.faces.periodic(1), fluid.faces.periodic(2)}};
+  if (fluid.faces.lees_edwards()) {
+    lattice_.sheared[1] = true;
+    for (State& st : state_) st.images = ShearImages(fluid.faces.lees_edwards_velocity, g.nx, g.ny);
+  }
   mask_.assign(std::size_t(g.interior_nodes()), 0);
   scratch_.assign(mask_.size(), 0);
   for (const auto& s : specs_) {
@@ -101,16 +105,19 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   const bool parallel = n_particles > 1;
 
   // 1. Which nodes each surface encloses (the link finder puts node (i, j, k) at (i, j, k); the
-  //    solver's frame has it at i + 1/2).
+  //    solver's frame has it at i + 1/2). Between Lees-Edwards faces a surface near a face is seen
+  //    with its image beyond the other face (shear_images.hpp); without them `seen` is `surfaces`.
+  std::vector<SurfaceState> seen(surfaces.size());
 #pragma omp parallel for schedule(dynamic) if (parallel)
   for (std::ptrdiff_t p = 0; p < n_particles; ++p) {
     State& st = state_[std::size_t(p)];
-    const SurfaceState& s = surfaces[std::size_t(p)];
+    const SurfaceState& s = seen[std::size_t(p)] =
+        st.images.seen(surfaces[std::size_t(p)], solver.time());
     st.shifted.resize(s.xyz.size());
     for (std::size_t k = 0; k < s.xyz.size(); ++k) st.shifted[k] = s.xyz[k] - 0.5;
     st.enclosed = enclosed_nodes(lattice_, SurfaceView{st.shifted, s.triangles});
   }
-  const std::vector<std::pair<std::size_t, std::size_t>> close = close_pairs(surfaces);
+  const std::vector<std::pair<std::size_t, std::size_t>> close = close_pairs(seen);
   // Before anything changes: two particles enclosing one node overlap.
   for (const auto& [p, q] : close) {
     refuse_shared_nodes(p, q, state_[p].enclosed, state_[q].enclosed, solver.time());
@@ -162,12 +169,11 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   if (!first)
     for (std::size_t p = 0; p < specs_.size(); ++p)
       if (specs_[p].kind == ParticleKind::Solid && !state_[p].gone.empty())
-        refill(solver, p, surfaces[p], u);
+        refill(solver, p, seen[p], u);
 
         // 4. The links of every surface, u_b interpolated at each crossing.
 #pragma omp parallel for schedule(dynamic) if (parallel)
-  for (std::ptrdiff_t p = 0; p < n_particles; ++p)
-    find_links(std::size_t(p), surfaces[std::size_t(p)]);
+  for (std::ptrdiff_t p = 0; p < n_particles; ++p) find_links(std::size_t(p), seen[std::size_t(p)]);
   for (const State& st : state_) {
     u.unmatched += st.u.unmatched;
     u.grazing += st.u.grazing;
@@ -293,6 +299,14 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
     const LinkCut& cut = found[k];
     if (mask_[std::size_t(cut.node)] != 0) continue;
     const std::int64_t far = far_node[k];
+    if (far == kAcrossShearedFace) {
+      // The far end is in the image box, no node of this one: the link's start decides alone
+      // (its bounce-back needs nothing else). The node across the face has its own link to the
+      // image's crossing, found from the other side.
+      kept[k] = std::int32_t(st.cuts.size());
+      add_link(st, s, cut);
+      continue;
+    }
     if (far < 0) continue;
     if (solid) {
       if (mask_[std::size_t(far)] == 0 && reverse[k] < 0) continue;
@@ -326,6 +340,12 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   for (const LinkCut& cut : reverses) add_link(st, s, cut);
   if (solid) add_unmatched_links(p, s, found);
   if (st.cuts.size() > from_cast) sort_links(st);
+  // An image's triangle is the real surface's (the first copy of `s`): the solid spreads the
+  // force there, and crossing_point() finds the crossing on the particle itself.
+  if (st.images.copies() > 1) {
+    const std::int32_t real = std::int32_t(s.triangles.size() / 3) / st.images.copies();
+    for (LinkCut& cut : st.cuts) cut.triangle %= real;
+  }
 }
 
 void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut& cut) {

@@ -50,6 +50,8 @@
 #include "coupling_protocol/wire/messages.hpp"
 #include "fluid_lbm/link/link_finder.hpp"
 #include "fluid_lbm/link/link_tracker.hpp"
+#include "fluid_lbm/particle/shear_images.hpp"
+#include "fluid_lbm/particle/surface_state.hpp"
 #include "fluid_lbm/solver/fluid_solver.hpp"
 
 namespace lbfea::fluid {
@@ -60,13 +62,6 @@ enum class ParticleKind { Solid, Membrane };
 struct ParticleSpec {
   ParticleKind kind = ParticleKind::Solid;
   double interior_tau = 0.0;  ///< membranes: relaxation time inside; 0 = the exterior tau
-};
-
-/// One particle's surface at the current time.
-struct SurfaceState {
-  std::span<const double> xyz;       ///< 3 per node
-  std::span<const double> velocity;  ///< 3 per node
-  std::span<const std::int32_t> triangles;
 };
 
 /// Force and torque by the fluid on one particle during the last step.
@@ -172,6 +167,9 @@ class ParticleBoundary {
     std::vector<double> xyz;  ///< the surface the links were found on (solver frame)
     std::vector<std::int32_t> triangles;
     std::size_t offset = 0;  ///< first link's index in the solver's list (link_momentum)
+    /// Between Lees-Edwards faces: the surface with its images (shear_images.hpp); the links'
+    /// triangles are the real surface's.
+    ShearImages images;
     // This update's work (kept to reuse the storage).
     std::vector<std::int64_t> enclosed, added, gone;
     std::vector<std::int32_t> kept;

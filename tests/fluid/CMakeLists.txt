@@ -8,7 +8,7 @@ lbfea_add_test(near_contact_tests
   SOURCES test_near_contact.cpp
   LIBS lbfea::fluid LABELS unit TIMEOUT 300)
 lbfea_add_test(fluid_validation_tests
-  SOURCES test_validation.cpp test_particle_validation.cpp test_lees_edwards.cpp
+  SOURCES test_validation.cpp test_particle_validation.cpp test_lees_edwards.cpp test_shear_images.cpp
   LIBS lbfea::fluid LABELS validation TIMEOUT 300)
 lbfea_add_test(fluid_integration_tests
   SOURCES test_integration.cpp

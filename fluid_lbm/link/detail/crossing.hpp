@@ -156,4 +156,36 @@ inline bool link_ends(const LatticeExtent& L, int x, int y, int z, int i, std::i
   return true;
 }
 
+/// The lattice segment [p, p + e_i] as two links: the one from p along e_i and the one from
+/// p + e_i back, each kept when it starts on the lattice. Without sheared axes both are kept or
+/// neither (link_ends). Across a Lees-Edwards face (LatticeExtent::sheared) only the link whose
+/// start is on the lattice is kept, its far node kAcrossShearedFace. False: neither.
+struct SegmentLinks {
+  bool forward = false, reverse = false;
+  std::int64_t from = -1, to = -1;  ///< wrapped nodes, or kAcrossShearedFace beyond the face
+};
+inline bool segment_links(const LatticeExtent& L, int x, int y, int z, int i, SegmentLinks& s) {
+  if (link_ends(L, x, y, z, i, s.from, s.to)) {
+    s.forward = s.reverse = true;
+    return true;
+  }
+  if (!(L.sheared[0] || L.sheared[1] || L.sheared[2])) return false;
+  const int n[3] = {L.nx, L.ny, L.nz};
+  int w[3] = {x, y, z}, f[3];
+  bool start_on = true, end_on = true;
+  for (int d = 0; d < 3; ++d) {
+    f[d] = w[d] + d3q19::c[i][d];
+    const bool a = wrap(w[d], n[d], L.periodic[d]), b = wrap(f[d], n[d], L.periodic[d]);
+    // Beyond a wall face: no link at all.
+    if ((!a || !b) && !L.sheared[std::size_t(d)]) return false;
+    start_on = start_on && a;
+    end_on = end_on && b;
+  }
+  s.forward = start_on;
+  s.reverse = end_on;
+  s.from = start_on ? L.index(w[0], w[1], w[2]) : kAcrossShearedFace;
+  s.to = end_on ? L.index(f[0], f[1], f[2]) : kAcrossShearedFace;
+  return start_on || end_on;
+}
+
 }  // namespace lbfea::fluid::link_detail
