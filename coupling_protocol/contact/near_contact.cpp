@@ -1,5 +1,7 @@
 #include "coupling_protocol/contact/near_contact.hpp"
 
+#include "coupling_protocol/interface/flow_scales.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <exception>
@@ -74,10 +76,13 @@ ContactSettings read_contact(const Case& c) {
   return s;
 }
 
-Box Box::from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity) {
+Box Box::from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity,
+                     double shear_velocity) {
   Box b;
   b.n = region.box;
   b.periodic = region.periodic;
+  b.sheared_y = region.sheared[1];
+  b.shear_velocity = b.sheared_y ? shear_velocity : 0.0;
   for (int a = 0; a < 3; ++a)
     for (int side = 0; side < 2; ++side)
       if (region.touches_wall(a, side))
@@ -326,9 +331,32 @@ std::string body_name(std::size_t b, std::size_t bodies, const Box& box) {
 
 }  // namespace
 
+namespace {
+
+void add_across_shear_faces(const Box& box, const std::vector<Bounds>& b, double h,
+                            std::vector<std::pair<std::size_t, std::size_t>>& candidates) {
+  // The cell list does not wrap y between Lees-Edwards faces (an image across is displaced along
+  // x as well): a body whose grown box reaches within h of y_high may meet the image of one
+  // within h of y_low. Each body's centre is in [0, ny) and its grown box at most h high, so those
+  // near the faces are all there is to pair.
+  if (!box.sheared_y) return;
+  const double ny = double(box.n[1]);
+  std::vector<std::size_t> top, bottom;
+  for (std::size_t p = 0; p < b.size(); ++p) {
+    if (b[p].hi[1] >= ny - h) top.push_back(p);
+    if (b[p].lo[1] <= h) bottom.push_back(p);
+  }
+  for (std::size_t p : top)
+    for (std::size_t q : bottom)
+      if (p != q) candidates.emplace_back(std::min(p, q), std::max(p, q));
+}
+
+}  // namespace
+
 struct NearContact::Pair {
   std::size_t a, b;
-  Vec shift;  ///< b's image: b's coordinates + shift
+  Vec shift;         ///< b's image: b's coordinates + shift
+  double dvx = 0.0;  ///< and b's velocities + dvx e_x (an image across a Lees-Edwards face)
 };
 
 NearContact::NearContact(ContactSettings settings, Box box, double viscosity, double velocity_scale,
@@ -455,6 +483,8 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
     }
     e.reach = std::sqrt(r2);
   }
+  delta_ =
+      box_.sheared_y ? protocol::lees_edwards_offset(box_.shear_velocity, step, box_.n[0]) : 0.0;
   std::vector<Pair> pairs;
   find_pairs(bodies, pairs);
   // The pairs in parallel, each into its own list, put together in pair order: the links, the
@@ -571,26 +601,33 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
           for (std::size_t q : cells[std::size_t(c[0] + m[0] * (c[1] + m[1] * c[2]))])
             if (q > p) candidates.emplace_back(p, q);
         }
+  add_across_shear_faces(box_, b, h, candidates);
   std::sort(candidates.begin(), candidates.end());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  // Lees-Edwards y faces: an image across one is displaced by +-Delta along x as well, so on a
+  // periodic x axis it may take two box lengths back to meet p.
+  const int x_images = box_.sheared_y && wrap[0] ? 2 : 1;
   for (const auto& [p, q] : candidates) {
     // Every image of q whose grown box meets p's (one box length either way on periodic axes).
-    for (int ix = -1; ix <= 1; ++ix)
+    for (int ix = -x_images; ix <= x_images; ++ix)
       for (int iy = -1; iy <= 1; ++iy)
         for (int iz = -1; iz <= 1; ++iz) {
           const int image[3] = {ix, iy, iz};
           Vec shift{0, 0, 0};
           bool ok = true;
           for (int a = 0; a < 3; ++a) {
-            if (image[a] != 0 && !wrap[a]) ok = false;
+            const bool images = wrap[a] || (a == 1 && box_.sheared_y);
+            if (image[a] != 0 && !images) ok = false;
             shift[a] = double(image[a]) * double(box_.n[a]);
           }
+          shift[0] += double(iy) * (box_.sheared_y ? delta_ : 0.0);
           if (!ok || !b[p].meets(b[q].shifted(shift))) continue;
           // The bounding spheres: a face-diagonal neighbour's boxes meet where its surface is
           // far away.
           Vec d;
           for (int a = 0; a < 3; ++a) d[a] = extent_[q].centre[a] + shift[a] - extent_[p].centre[a];
-          if (norm(d) < extent_[p].reach + extent_[q].reach + kLink) pairs.push_back({p, q, shift});
+          if (norm(d) < extent_[p].reach + extent_[q].reach + kLink)
+            pairs.push_back({p, q, shift, double(iy) * box_.shear_velocity});
         }
   }
 }
@@ -710,7 +747,9 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
       l.gap = gap;
       l.on_a = {on_a.triangle, on_a.xi, on_a.eta};
       l.on_b = {on_b.triangle, on_b.xi, on_b.eta};
-      const Vec ua = velocity_at(A, l.on_a), ub = velocity_at(B, l.on_b);
+      const Vec ua = velocity_at(A, l.on_a);
+      Vec ub = velocity_at(B, l.on_b);
+      ub[0] += pair.dvx;
       const double lambda = std::max(
           0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
           1.0 / (A.radius + B.radius));

@@ -94,14 +94,21 @@ struct Wall {
   Vec velocity{0.0, 0.0, 0.0};
 };
 
-/// The box the bodies live in: periodic axes give images, the walls are surfaces too.
+/// The box the bodies live in: periodic axes give images, the walls are surfaces too. Between
+/// Lees-Edwards y faces (paper 2.6) a body's image across a face is displaced along x by the
+/// faces' offset Delta(t) (flow_scales.hpp's lees_edwards_offset) and moves `shear_velocity`
+/// faster (above) or slower (below): a body near one face meets the images of those near the
+/// other, with their velocities so shifted in the approach velocity.
 struct Box {
   std::array<long, 3> n{0, 0, 0};
   std::array<bool, 3> periodic{true, true, true};
   std::vector<Wall> walls;
+  bool sheared_y = false;       ///< the y faces are Lees-Edwards faces
+  double shear_velocity = 0.0;  ///< U = gammadot ny, the image above's x velocity
   /// Walls at the non-periodic faces of `region`'s box, at rest unless `velocity` gives one
   /// per face (index 2 axis + side).
-  static Box from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity = {});
+  static Box from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity = {},
+                         double shear_velocity = 0.0);
 };
 
 /// Where a gap ends on one body: the crossed triangle and the barycentric crossing (xi, eta) of
@@ -188,6 +195,7 @@ class NearContact {
   std::vector<Extent> extent_;       ///< per body, this evaluation
   ContactSummary summary_;
   std::size_t bodies_ = 0;
+  double delta_ = 0.0;  ///< Lees-Edwards offset of this evaluation
 };
 
 }  // namespace lbfea::coupling::contact

@@ -142,4 +142,9 @@ bool undisturbed_motion(const FlowScales& f, const std::array<double, 3>& x,
   return true;
 }
 
+double lees_edwards_offset(double velocity, long t, long nx) {
+  const double d = std::fmod(velocity * double(t), double(nx));
+  return d < 0.0 ? d + double(nx) : d;
+}
+
 }  // namespace lbfea::coupling::protocol

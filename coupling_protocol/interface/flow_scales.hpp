@@ -40,6 +40,12 @@ struct FlowScales {
   }
 };
 
+/// The x offset of the image box above the Lees-Edwards faces at lattice time t (paper 2.6):
+/// Delta = U t reduced to [0, nx), U = gammadot ny the velocity jump across the box. The fluid's
+/// faces and images and the solid's move of a particle across a face use this one function, so
+/// a particle moved across lands exactly where the fluid saw its image.
+double lees_edwards_offset(double velocity, long t, long nx);
+
 /// InputError when the case has no [fluid] table.
 FlowScales flow_scales(const Case& c);
 

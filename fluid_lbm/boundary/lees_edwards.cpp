@@ -1,5 +1,7 @@
 #include "fluid_lbm/boundary/lees_edwards.hpp"
 
+#include "coupling_protocol/interface/flow_scales.hpp"
+
 #include <cmath>
 
 namespace lbfea::fluid {
@@ -7,8 +9,7 @@ namespace lbfea::fluid {
 using namespace d3q19;
 
 double lees_edwards_offset(double velocity, long t, int nx) {
-  const double d = std::fmod(velocity * double(t), double(nx));
-  return d < 0.0 ? d + double(nx) : d;
+  return coupling::protocol::lees_edwards_offset(velocity, t, long(nx));
 }
 
 std::array<double, 4> interpolation_weights(double s, bool cubic) {

@@ -59,23 +59,25 @@ std::pair<double, double> extent(const SurfaceState& s, int a) {
   return {lo, hi};
 }
 
-/// Lees-Edwards faces: until particle images across them exist, no link that crosses a face may
-/// cut a surface, so every surface stays a spacing away from both faces.
-void check_shear_face_clearance(const coupling::protocol::Region& region,
-                                const std::vector<SurfaceState>& s, long step) {
+/// Lees-Edwards faces: a surface may cross them (its image is seen from the other side,
+/// particle/shear_images.hpp), but it must be narrower than the box between them less a link on
+/// each side, or its copies would meet.
+void check_fits_between_shear_faces(const coupling::protocol::Region& region,
+                                    const std::vector<SurfaceState>& s, long step) {
   for (std::size_t p = 0; p < s.size(); ++p)
     for (int a = 0; a < 3; ++a) {
       if (!region.sheared[std::size_t(a)]) continue;
       const auto [lo, hi] = extent(s[p], a);
-      const double gap_low = lo, gap_high = double(region.box[std::size_t(a)]) - hi;
-      if (std::min(gap_low, gap_high) < 1.0)
+      const double room = double(region.box[std::size_t(a)]) - 2.0;
+      if (hi - lo > room)
         throw coupling::NumericalInstability(
             "Lees-Edwards face", step, "particle " + std::to_string(p),
-            "its surface is " + std::to_string(std::min(gap_low, gap_high)) +
-                " lattice units from the " + kFaceNames[a][gap_low < gap_high ? 0 : 1] +
-                " Lees-Edwards face: particles crossing the faces (their images) are not "
-                "implemented yet, so a particle must stay more than one spacing from them (place "
-                "it nearer the box's mid-plane or enlarge ny)");
+            "its surface spans " + std::to_string(hi - lo) +
+                " lattice units along the shear "
+                "axis, more than the " +
+                std::to_string(room) +
+                " the box leaves between its Lees-Edwards faces (ny less a spacing on each side): "
+                "the particle would meet its own image; enlarge ny");
     }
 }
 
@@ -83,7 +85,7 @@ void check_shear_face_clearance(const coupling::protocol::Region& region,
 
 void check_wall_clearance(const coupling::protocol::Region& region,
                           const std::vector<SurfaceState>& s, long step, double clearance) {
-  check_shear_face_clearance(region, s, step);
+  check_fits_between_shear_faces(region, s, step);
   const auto& names = kFaceNames;
   for (std::size_t p = 0; p < s.size(); ++p)
     for (int a = 0; a < 3; ++a) {

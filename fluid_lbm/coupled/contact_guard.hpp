@@ -22,9 +22,8 @@ namespace lbfea::fluid {
 /// NumericalInstability "wall contact" when a surface is within `clearance` of a wall face of the
 /// box that the owned `region` touches: one spacing without a near-contact model; with one
 /// ([contact] enabled, paper 2.5) 0, i.e. only a surface through the wall stops the run.
-/// NumericalInstability "Lees-Edwards face" when a surface is within one spacing of a sheared
-/// face, whatever the clearance: particles crossing those faces (their images) are not
-/// implemented yet.
+/// NumericalInstability "Lees-Edwards face" when a surface spans more than ny - 2 along a sheared
+/// axis (it would meet its own image); crossing the faces is allowed.
 void check_wall_clearance(const coupling::protocol::Region& region,
                           const std::vector<SurfaceState>& s, long step, double clearance = 1.0);
 /// The region of the whole box of `fp` (what a single fluid participant owns).

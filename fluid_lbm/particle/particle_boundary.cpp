@@ -203,7 +203,7 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     st.offset = offset;
     offset += st.links.size();
     parts[p] = st.links;
-    link_mass_rate_ += rate[p];
+    link_mass_rate_ += rate[p] + st.frame_mass_rate;
   }
   u.links = std::int64_t(offset);
   solver.set_moving_link_parts(parts);
@@ -341,10 +341,19 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   if (solid) add_unmatched_links(p, s, found);
   if (st.cuts.size() > from_cast) sort_links(st);
   // An image's triangle is the real surface's (the first copy of `s`): the solid spreads the
-  // force there, and crossing_point() finds the crossing on the particle itself.
+  // force there, and crossing_point() finds the crossing on the particle itself. The mass books
+  // count an image's moving-wall term in the particle's frame: its +-U is the change of frame
+  // across the face, which the faces' Galilean transform accounts for (a membrane's crossing
+  // then cancels between its two sides as anywhere else; measured in ShearImages tests).
+  st.frame_mass_rate = 0.0;
   if (st.images.copies() > 1) {
     const std::int32_t real = std::int32_t(s.triangles.size() / 3) / st.images.copies();
-    for (LinkCut& cut : st.cuts) cut.triangle %= real;
+    for (std::size_t k = 0; k < st.cuts.size(); ++k) {
+      LinkCut& cut = st.cuts[k];
+      const int copy = cut.triangle / real;
+      cut.triangle %= real;
+      st.frame_mass_rate += 6.0 * weight(cut.dir) * c[cut.dir][0] * st.images.frame_velocity(copy);
+    }
   }
 }
 

@@ -170,6 +170,7 @@ class ParticleBoundary {
     /// Between Lees-Edwards faces: the surface with its images (shear_images.hpp); the links'
     /// triangles are the real surface's.
     ShearImages images;
+    double frame_mass_rate = 0.0;  ///< images' +-U share of the links' moving-wall mass rate
     // This update's work (kept to reuse the storage).
     std::vector<std::int64_t> enclosed, added, gone;
     std::vector<std::int32_t> kept;

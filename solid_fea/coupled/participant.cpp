@@ -19,6 +19,7 @@
 #include "solid_fea/coupled/loads.hpp"
 #include "solid_fea/coupled/particle_diagnostics.hpp"
 #include "solid_fea/coupled/scene.hpp"
+#include "solid_fea/coupled/shear_wrap.hpp"
 #include "solid_fea/coupled/stability_advice.hpp"
 #include "solid_fea/coupled/state_guards.hpp"
 #include "solid_fea/coupled/verification.hpp"
@@ -108,6 +109,7 @@ class SolidParticipant {
   CoupledScene scene_;
   Loads loads_;
   ContactLoads contact_;
+  ShearWrap wrap_;
   ParticleDiagnostics diagnostics_;
   proto::InterfaceIteration iteration_;
   std::unique_ptr<proto::SolidEndpoint> ep_;
@@ -138,6 +140,7 @@ SolidParticipant::SolidParticipant(coupling::RunContext& ctx)
       scene_(build_scene(ctx.c, cfg_, flow_, ctx.folder.log(), flow_.whole_box())),
       loads_(scene_, read_load_settings(ctx.c.table("solid"))),
       contact_(ctx.c, scene_, flow_, read_load_settings(ctx.c.table("solid"))),
+      wrap_(flow_),
       diagnostics_(scene_, {flow_.viscosity, flow_.interior_viscosity}),
       iteration_({cfg_.tolerance, cfg_.max_iterations, cfg_.relaxation}),
       writer_(ctx.folder.dir()),
@@ -365,6 +368,8 @@ void SolidParticipant::advance() {
     writer_.write(last_good_, step_ - k_, loads_.forces());
     throw *bad;
   }
+  // Between Lees-Edwards faces a particle that left through one re-enters from the other side.
+  wrap_.apply(scene_.system, step_);
   last_good_ = scene_.system;
   last_good_step_ = step_;
 }
@@ -412,6 +417,7 @@ coupling::RunResult SolidParticipant::report() {
   m["viscosity"] = flow_.viscosity;
   m["interior_viscosity"] = flow_.interior_viscosity;
   m["shear_rate"] = flow_.shear_rate;
+  if (wrap_.active()) m["lees_edwards_crossings"] = wrap_.crossings();
   m["seconds_solid"] = solve_s_;
   m["seconds_waiting_for_fluid"] = wait_s_;
   m.update(proto::scheme_metrics(cfg_, step_ > 0 ? double(exchanges_) / double(step_ / k_) : 0.0));

@@ -350,9 +350,10 @@ ScenePlacement place_particles(const Case& c, const proto::Region& region) {
   }
   for (int a = 0; a < 3; ++a) {
     prob.box.size[std::size_t(a)] = double(region.box[std::size_t(a)]);
-    // Lees-Edwards faces are walls to the packing until particle images across them exist.
+    // Lees-Edwards faces are periodic to the packing: at t = 0, when it places the cells, the
+    // image boxes are not displaced yet (Delta(0) = 0), and particles may cross the faces.
     prob.box.periodic[std::size_t(a)] =
-        region.periodic[std::size_t(a)] && !region.sheared[std::size_t(a)];
+        region.periodic[std::size_t(a)] || region.sheared[std::size_t(a)];
   }
   prob.box.wall_clearance = settings ? settings->real("wall_gap") : 1.5;
   // Shapes of every type in use.

@@ -143,26 +143,30 @@ std::pair<std::string, std::string> misplacement(const Eigen::Matrix3Xd& nodes, 
   // tilted disc that fits (a dense packing's CSV, cells a spacing from the walls).
   const Eigen::Matrix3Xd turned = rotation_from_vector(th) * nodes;
   const Vec3 lo = turned.rowwise().minCoeff(), hi = turned.rowwise().maxCoeff();
-  // Lees-Edwards faces are placed like walls (their images are not implemented yet, so a
-  // particle keeps a spacing from them), and named as what they are.
-  // Walls first (the channel a particle must fit), then the periodic extents.
+  // A particle may cross a periodic face and a Lees-Edwards face (its image is seen from the
+  // other side, shifted), but must not meet its own image: between Lees-Edwards faces it needs a
+  // link to spare on each side (the fluid's check_wall_clearance). Walls first (the channel a
+  // particle must fit), then the periodic and sheared extents.
   for (int pass = 0; pass < 2; ++pass)
     for (int a = 0; a < 3; ++a) {
-      if (n[a] <= 0 || box.periodic[std::size_t(a)] != (pass == 1)) continue;
+      const bool sheared = box.sheared[std::size_t(a)];
+      const bool wraps = box.periodic[std::size_t(a)] || sheared;
+      if (n[a] <= 0 || wraps != (pass == 1)) continue;
       const double r = 0.5 * (hi[a] - lo[a]);  // the half-extent the messages name
       char buf[400];
-      if (box.periodic[std::size_t(a)] && 2.0 * r >= double(n[a])) {
+      const double room = sheared ? double(n[a]) - 2.0 : double(n[a]);
+      if (wraps && 2.0 * r >= room) {
         std::snprintf(buf, sizeof buf,
-                      "places a particle of half-extent %g along %s in a periodic extent of %ld: "
-                      "it would overlap its own image; use a smaller particle or a larger box",
-                      r, axis[a], n[a]);
+                      "places a particle of half-extent %g along %s in a %s extent of %ld: "
+                      "it would meet its own image%s; use a smaller particle or a larger box",
+                      r, axis[a], sheared ? "Lees-Edwards" : "periodic", n[a],
+                      sheared ? " (it needs a spacing to spare on each side)" : "");
         return {"type", buf};
       }
       // Walls at 0 and n (halfway bounce-back, node i at i + 1/2): a surface needs more than one
       // spacing of fluid before the wall (its links must end on fluid nodes).
-      const char* walls = box.sheared[std::size_t(a)] ? "Lees-Edwards faces" : "walls";
-      if (!box.periodic[std::size_t(a)] &&
-          (x[a] + lo[a] < 1.0 || x[a] + hi[a] > double(n[a]) - 1.0)) {
+      const char* walls = "walls";
+      if (!wraps && (x[a] + lo[a] < 1.0 || x[a] + hi[a] > double(n[a]) - 1.0)) {
         const double from = 1.0 - lo[a], to = double(n[a]) - 1.0 - hi[a];
         if (from > to)
           std::snprintf(

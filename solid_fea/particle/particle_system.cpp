@@ -491,6 +491,21 @@ void ParticleSystem::set_body_state(long p, const Eigen::VectorXd& x, const Eige
   G.accelerations_ready = false;
 }
 
+void ParticleSystem::translate(long p, const Vec3& dx, const Vec3& dv) {
+  const Slot& s = particles_.at(p);
+  if (s.fe) {
+    FeGroup& G = fe_[s.group];
+    G.poses[s.column].centre += dx;
+    // The frame velocity is (R^T P - sum m_i v_i) / m: the deformation velocities stay.
+    G.rigid[s.column].momentum += G.type->frame_fit().total * dv;
+    return;
+  }
+  RigidGroup& G = rigid_[s.group];
+  G.poses[s.column].centre += dx;
+  G.velocity[s.column] += dv;
+  if (G.type.tether) G.anchor[s.column] += dx;
+}
+
 Eigen::VectorXd ParticleSystem::body_velocity_field(long p) const {
   // Lab velocities of every DOF, in body axes: frame motion plus deformation.
   const Slot& s = particles_.at(p);

@@ -160,6 +160,11 @@ class ParticleSystem {
   /// Body-frame state of an FE particle (DOF layout of its model), for studies and tests.
   Eigen::VectorXd body_displacement(long p) const;
   void set_body_state(long p, const Eigen::VectorXd& x, const Eigen::VectorXd& v);
+  /// Moves particle p by dx and adds dv to the velocity of every node (a Galilean change of
+  /// frame: a particle crossing a Lees-Edwards face re-enters from the other side). The
+  /// deformation, the rotation and the angular momentum about the centre of mass are untouched,
+  /// so the particle's internal forces do not change; a tethered particle's anchor moves along.
+  void translate(long p, const Vec3& dx, const Vec3& dv);
 
   /// The evolving state (time; FE displacements, velocities, accelerations, loads, body frames
   /// and momenta; rigid poses, momenta and tethers) into a checkpoint, and back into a system

@@ -12,6 +12,7 @@
 
 #include "coupling_protocol/contact/near_contact.hpp"
 #include "coupling_protocol/errors/errors.hpp"
+#include "coupling_protocol/interface/flow_scales.hpp"
 #include "fluid_lbm/particle/icosphere.hpp"
 
 using namespace lbfea;
@@ -325,6 +326,45 @@ TEST(NearContact, PeriodicImage) {
   EXPECT_GT(nc.summary().min_gap, 0.25);
   EXPECT_LT(nc.summary().min_gap, 0.25 + 0.019);
   EXPECT_GT(nc.total_force(0)[0], 0.0);  // a moves to -x, towards b's image: pushed back to +x
+}
+
+// Across a Lees-Edwards face (paper 2.6): b near y_low is met by a near y_high through b's image
+// above, displaced by Delta = U t mod nx along x and moving U faster. The links and forces must be
+// those of b placed by hand at that image, with that velocity, in a box without the faces (no
+// images at all): same gaps to round-off, and the approach velocity includes U, which here pushes
+// a along +x (b's image overtakes it) although b itself is at rest.
+TEST(NearContact, LeesEdwardsImage) {
+  const long nx = 60, ny = 40, nz = 40;
+  const double U = 0.0137;  // gammadot ny
+  const long step = 1234;   // Delta = 16.906, no whole spacing
+  const double delta = coupling::protocol::lees_edwards_offset(U, step, nx);
+  const coupling::protocol::Region sheared =
+      coupling::protocol::Region::whole({nx, ny, nz}, {true, false, true}, {false, true, false});
+  const Body a(4, 10.0, {30.1, 29.8, 20}, {0, 0, 0}),
+      b(4, 10.0, {30.1 - delta + 3.0, 10.1, 20.2}, {0, 0, 0});
+  NearContact nc(lubrication_only(), Box::from_region(sheared, {}, U), kMu, 1.0,
+                 {a.mesh.triangles, b.mesh.triangles});
+  const auto& links = nc.evaluate({a.surface(), b.surface()}, step);
+  ASSERT_GT(links.size(), 10u);
+  const auto by_hand = Body(4, 10.0, {30.1 + 3.0, 50.1, 20.2}, {U, 0, 0});
+  const coupling::protocol::Region open =
+      coupling::protocol::Region::whole({nx, 200, nz}, {true, true, true});
+  NearContact plain(lubrication_only(), Box::from_region(open), kMu, 1.0,
+                    {a.mesh.triangles, b.mesh.triangles});
+  const auto& expected = plain.evaluate({a.surface(), by_hand.surface()}, step);
+  ASSERT_EQ(links.size(), expected.size());
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    EXPECT_EQ(links[k].c, expected[k].c);
+    EXPECT_EQ(links[k].on_a.triangle, expected[k].on_a.triangle);
+    EXPECT_EQ(links[k].on_b.triangle, expected[k].on_b.triangle);
+    // Coordinates of size 50 shifted by Delta and ny: a few ulps (1e-14) in each gap.
+    EXPECT_NEAR(links[k].gap, expected[k].gap, 1e-12);
+    for (int d = 0; d < 3; ++d)
+      EXPECT_NEAR(links[k].force[d], expected[k].force[d], 1e-10 * std::abs(expected[k].force[0]));
+  }
+  EXPECT_GT(nc.total_force(0)[0], 0.0);
+  // Without the image's velocity the force along x would vanish (both at rest).
+  EXPECT_GT(std::abs(nc.total_force(0)[0]), 1e-3 * std::abs(nc.total_force(0)[1]));
 }
 
 // Interpenetrating surfaces and a surface through a wall stop with the bodies named.

@@ -346,29 +346,29 @@ TEST(ContactGuard, SurfaceWithinASpacingOfAWallStops) {
   }
 }
 
-TEST(ContactGuard, SurfaceNearALeesEdwardsFaceStopsEvenWithNearContact) {
-  // Guards the Lees-Edwards faces' limit (paper 2.6): particle images across them do not exist
-  // yet, so a surface within a spacing of either y face stops naming the particle and the face,
-  // with or without the near-contact model (clearance 0); the faces are not walls (no wall
-  // contact at 1.5 spacings, where a wall would be fine too).
+TEST(ContactGuard, SurfacesMayCrossALeesEdwardsFaceButNotSpanTheBox) {
+  // Guards the Lees-Edwards faces' limits (paper 2.6): a surface may cross a face (its image is
+  // seen from the other side), and the faces are not walls, with or without the near-contact
+  // model (clearance 0); a surface wider than ny - 2 along y would meet its own image and stops
+  // naming the particle.
   FluidParams p = periodic_box(16, 0.8);
   p.faces.at(1, 0).kind = p.faces.at(1, 1).kind = FaceKind::LeesEdwards;
   p.faces.lees_edwards_velocity = 0.01;
   EXPECT_FALSE(whole_box(p).touches_wall(1, 0));
   EXPECT_TRUE(whole_box(p).sheared[1]);
-  const TriangleMesh near = icosphere(3, 4.0, {8.0, 11.5, 8.0}),
-                     ok = icosphere(3, 4.0, {8.0, 10.5, 8.0});
-  std::vector<double> v(near.xyz.size(), 0.0);
-  EXPECT_NO_THROW(check_wall_clearance(whole_box(p), {{ok.xyz, v, ok.triangles}}, 7, 0.0));
+  const TriangleMesh across = icosphere(3, 4.0, {8.0, 15.5, 8.0}),
+                     wide = icosphere(3, 7.2, {8.0, 8.0, 8.0});
+  std::vector<double> v(wide.xyz.size(), 0.0);
   for (double clearance : {1.0, 0.0}) {
+    EXPECT_NO_THROW(
+        check_wall_clearance(whole_box(p), {{across.xyz, v, across.triangles}}, 7, clearance));
     try {
-      check_wall_clearance(whole_box(p), {{near.xyz, v, near.triangles}}, 7, clearance);
-      FAIL() << "a surface 0.5 from a Lees-Edwards face must stop the run";
+      check_wall_clearance(whole_box(p), {{wide.xyz, v, wide.triangles}}, 7, clearance);
+      FAIL() << "a surface 14.4 across in a box 16 high must stop the run";
     } catch (const lbfea::coupling::NumericalInstability& e) {
       EXPECT_EQ(e.check(), "Lees-Edwards face");
       EXPECT_EQ(e.where(), "particle 0");
-      EXPECT_NE(std::string(e.what()).find("y_high"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("not implemented yet"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("its own image"), std::string::npos) << e.what();
     }
   }
 }

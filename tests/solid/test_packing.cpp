@@ -2,8 +2,9 @@
 // the same seed gives the same packing bit for bit and another seed another; no two surfaces come
 // closer than min_gap, checked here by brute force on the triangle meshes with the test's own
 // geometry (not the library's); the volume fraction is the request up to the rounding to a count;
-// centres wrap into the periodic box and the gaps hold across its faces; walls (here Lees-Edwards
-// faces, walls to the packing) keep their spacing; an impossible request says what fits; the CSV
+// centres wrap into the periodic box and the gaps hold across its faces (Lees-Edwards faces are
+// periodic to the packing: at t = 0 their images are not displaced); walls keep their spacing; an
+// impossible request says what fits; the CSV
 // list reads and refuses a bad row naming its file and line; two populations pack together.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -180,25 +181,28 @@ std::vector<Surface> surfaces(const lbfea::coupling::Case& c, const ScenePlaceme
   return out;
 }
 
-/// The smallest surface gap over every pair and periodic image (x and z periodic, y walls).
+/// The smallest surface gap over every pair and periodic image (x and z periodic; y too between
+/// Lees-Edwards faces, whose images are not displaced at t = 0; between y walls no y image).
 double smallest_gap(const ScenePlacement& sp, const std::vector<Surface>& s, const double L[3],
-                    double enough, long& pairs) {
+                    double enough, long& pairs, bool y_images = true) {
   double worst = std::numeric_limits<double>::infinity();
   pairs = 0;
+  const int ky_max = y_images ? 1 : 0;
   for (std::size_t i = 0; i < s.size(); ++i)
     for (std::size_t j = i; j < s.size(); ++j)
       for (int kx = -1; kx <= 1; ++kx)
-        for (int kz = -1; kz <= 1; ++kz) {
-          if (i == j && kx == 0 && kz == 0) continue;
-          const V shift(kx * L[0], 0.0, kz * L[2]);
-          Surface b{s[j].x.colwise() + shift, s[j].t};
-          const V ci = sp.particles[i].init.position, cj = sp.particles[j].init.position + shift;
-          if ((ci - cj).norm() > 2 * 12.3 + 2.0) continue;  // bounding spheres (R0 12 + fit)
-          ++pairs;
-          worst = std::min(worst, brute_force_gap(s[i], b, enough));
-          EXPECT_FALSE(inside(b, ci)) << i << " in " << j;
-          EXPECT_FALSE(inside(s[i], cj)) << j << " in " << i;
-        }
+        for (int ky = -ky_max; ky <= ky_max; ++ky)
+          for (int kz = -1; kz <= 1; ++kz) {
+            if (i == j && kx == 0 && ky == 0 && kz == 0) continue;
+            const V shift(kx * L[0], ky * L[1], kz * L[2]);
+            Surface b{s[j].x.colwise() + shift, s[j].t};
+            const V ci = sp.particles[i].init.position, cj = sp.particles[j].init.position + shift;
+            if ((ci - cj).norm() > 2 * 12.3 + 2.0) continue;  // bounding spheres (R0 12 + fit)
+            ++pairs;
+            worst = std::min(worst, brute_force_gap(s[i], b, enough));
+            EXPECT_FALSE(inside(b, ci)) << i << " in " << j;
+            EXPECT_FALSE(inside(s[i], cj)) << j << " in " << i;
+          }
   return worst;
 }
 
@@ -223,27 +227,46 @@ TEST(Packing, SameSeedSamePackingOtherSeedAnother) {
 }
 
 TEST(Packing, NoSurfacesCloserThanTheGapByBruteForce) {
-  // Every pair (and every periodic image within reach), triangle pair by triangle pair, with the
-  // test's own distance code: at least min_gap = 1.5 (the default); no centre inside another
-  // surface; every node more than one spacing from the Lees-Edwards faces at y = 0 and 48.
-  const auto c = load("pk_gap", rbc_case("volume_fraction = 0.35\nseed = 15"));
-  const auto sp = place(c);
-  const auto s = surfaces(c, sp);
-  const double L[3] = {54, 48, 36};
-  long pairs = 0;
-  const double worst = smallest_gap(sp, s, L, 1.5, pairs);
-  EXPECT_GT(pairs, 12);
-  EXPECT_GE(worst, 1.5) << "closest surfaces";
-  // The check can fail: a cell against itself moved by 0.5 crosses it (0).
-  const Surface moved{s[0].x.colwise() + V(0.5, 0.0, 0.0), s[0].t};
-  EXPECT_EQ(brute_force_gap(s[0], moved, 1.5), 0.0);
-  for (const auto& x : s) {
-    EXPECT_GT(x.x.row(1).minCoeff(), 1.0);
-    EXPECT_LT(x.x.row(1).maxCoeff(), L[1] - 1.0);
+  // Every pair (and every periodic image within reach, y included between Lees-Edwards faces),
+  // triangle pair by triangle pair, with the test's own distance code: at least min_gap = 1.5 (the
+  // default); no centre inside another surface. Between y walls instead (no y image): every node
+  // more than wall_gap = 1.5 from the walls at y = 0 and 48.
+  for (const bool walls : {false, true}) {
+    std::string text = rbc_case("volume_fraction = 0.35\nseed = 15");
+    if (walls) {
+      for (const char* key : {"y_low", "y_high"}) {
+        const std::string from = std::string(key) + " = \"lees_edwards\"";
+        text.replace(text.find(from), from.size(), std::string(key) + " = \"wall\"");
+      }
+      for (const char* line : {"shear_rate = 2e-4\n", "initial = \"shear\"\n"})
+        text.erase(text.find(line), std::string(line).size());
+    }
+    const auto c = load("pk_gap", text);
+    const auto sp = place(c);
+    const auto s = surfaces(c, sp);
+    const double L[3] = {54, 48, 36};
+    long pairs = 0;
+    const double worst = smallest_gap(sp, s, L, 1.5, pairs, !walls);
+    EXPECT_GT(pairs, 12);
+    EXPECT_GE(worst, 1.5) << "closest surfaces" << (walls ? " between walls" : "");
+    // The check can fail: a cell against itself moved by 0.5 crosses it (0).
+    const Surface moved{s[0].x.colwise() + V(0.5, 0.0, 0.0), s[0].t};
+    EXPECT_EQ(brute_force_gap(s[0], moved, 1.5), 0.0);
+    double lowest = L[1], highest = 0.0;
+    for (const auto& x : s) {
+      lowest = std::min(lowest, x.x.row(1).minCoeff());
+      highest = std::max(highest, x.x.row(1).maxCoeff());
+    }
+    if (walls) {
+      EXPECT_GE(lowest, 1.5);
+      EXPECT_LE(highest, L[1] - 1.5);
+    } else {  // the faces are no walls: some cell crosses one
+      EXPECT_TRUE(lowest < 0.0 || highest > L[1]) << lowest << " " << highest;
+    }
+    // The library's own exact measure agrees that nothing is closer (it is reported, not trusted).
+    EXPECT_GE(sp.packing["min_surface_gap"].get<double>(), 1.5);
+    EXPECT_FALSE(sp.packing["nested"].get<bool>());
   }
-  // The library's own exact measure agrees that nothing is closer (it is reported, not trusted).
-  EXPECT_GE(sp.packing["min_surface_gap"].get<double>(), 1.5);
-  EXPECT_FALSE(sp.packing["nested"].get<bool>());
 }
 
 TEST(Packing, VolumeFractionIsTheRequestUpToTheCount) {
