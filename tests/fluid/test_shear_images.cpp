@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <omp.h>
+
 #include "fluid_lbm/analytic/analytic.hpp"
 #include "fluid_lbm/boundary/lees_edwards.hpp"
 #include "fluid_lbm/lattice/d3q19.hpp"
@@ -94,26 +96,97 @@ TEST(ShearImages, ASurfaceAndItsImageCutTheSameLinks) {
   }
 }
 
-// A membrane straddling the face in a sheared box: what it does to the fluid's mass. The same
-// sphere, at rest in the box's frame, is put once in the middle of the box and once across y_high;
-// the fluid starts from rest and the faces shear it.
+namespace {
+
+/// A membrane sphere of radius 5 centred at `at`, moving rigidly at `v` (its nodes moved every
+/// step, its links found again every step), in the sheared box `p` started from the uniform shear;
+/// `steps` steps. Gives the fluid's mass change relative to what the links' bookkeeping expects
+/// (ParticleBoundary::expected_mass), over the initial mass, and the links through a face at the
+/// start.
+struct MembraneRun {
+  double defect = 0.0;  ///< (mass - expected) / m0
+  double links = 0.0;   ///< (expected - m0) / m0: the links' moving-wall terms
+  int across = 0;
+  std::vector<std::byte> state;
+};
+MembraneRun run_membrane(const FluidParams& p, std::array<double, 3> at, std::array<double, 3> v,
+                         int steps) {
+  auto solver = FluidSolver::create(p, Precision::Double);
+  const Grid& g = p.grid;
+  const double U = p.faces.lees_edwards_velocity;
+  solver->initialize([&](int, int y, int) {
+    NodeState n;
+    n.u = {U * ((y + 0.5) / g.ny - 0.5), 0.0, 0.0};
+    return n;
+  });
+  ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane}});
+  MovingSphere sphere(5.0, at, v);
+  boundary.update(*solver, {sphere.state()});
+  MembraneRun run;
+  for (const LinkCut& l : boundary.cuts(0)) {
+    const int y = int((l.node / g.nx) % g.ny), cy = d3q19::c[l.dir][1];
+    if ((y == g.ny - 1 && cy == 1) || (y == 0 && cy == -1)) ++run.across;
+  }
+  const double m0 = solver->diagnose().mass;
+  for (int s = 0; s < steps; ++s) {
+    boundary.update(*solver, {sphere.state()});
+    solver->advance(1);
+    boundary.stepped();
+    for (std::size_t k = 0; k < sphere.mesh.xyz.size(); ++k) sphere.mesh.xyz[k] += sphere.vel[k];
+  }
+  const Diagnostics d = solver->diagnose();
+  EXPECT_TRUE(d.finite);
+  run.defect = (d.mass - boundary.expected_mass(m0)) / m0;
+  run.links = (boundary.expected_mass(m0) - m0) / m0;
+  solver->save(run.state);
+  return run;
+}
+
+}  // namespace
+
+// A membrane straddling the face keeps the fluid's mass: the links through the face bounce back
+// populations the Lees-Edwards interpolation also carries across, and overwrite some it delivers;
+// the faces balance each row they cut (lees_edwards.hpp, "Mass"). Without that balance the sphere
+// at rest across y_high lost 2.1e-5 of the mass in 2000 steps (the one in the middle 0). The same
+// sphere moving with the shear at its centre, and across the face, changes its links every step.
+// Bound: 1e-12 relative after 2000 steps; 9216 nodes, so 1e-8 in mass, well above the round-off
+// of the sums (each row's balance to about 1e-16 per step) and far below the defect it removes.
 TEST(ShearImages, MassWithAMembraneAcrossTheFace) {
   const int nx = 24, ny = 24, nz = 16;
   const double gammadot = 1e-3;
-  for (const double yc : {12.0, 23.6}) {
-    auto solver = FluidSolver::create(sheared_box(nx, ny, nz, gammadot), Precision::Double);
-    ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane}});
-    const MovingSphere sphere(5.0, {11.3, yc, 8.2}, {0.0, 0.0, 0.0});
-    boundary.update(*solver, {sphere.state()});
-    const double m0 = solver->diagnose().mass;
-    for (int s = 0; s < 2000; ++s) {
-      boundary.update(*solver, {sphere.state()});
-      solver->advance(1);
-      boundary.stepped();
+  const FluidParams p = sheared_box(nx, ny, nz, gammadot);
+  struct Case {
+    std::array<double, 3> at, v;
+  };
+  const double u_top = gammadot * (23.6 - 0.5 * ny);
+  for (const Case& c :
+       {Case{{11.3, 12.0, 8.2}, {0.0, 0.0, 0.0}}, Case{{11.3, 23.6, 8.2}, {0.0, 0.0, 0.0}},
+        Case{{11.3, 23.6, 8.2}, {u_top, -1e-3, 2e-4}}}) {
+    const MembraneRun run = run_membrane(p, c.at, c.v, 2000);
+    std::printf(
+        "centre y %.1f, velocity (%.4f, %.4f, %.4f): %d links through a face; mass change less "
+        "the links' terms %.3e, the links' terms %.3e (relative)\n",
+        c.at[1], c.v[0], c.v[1], c.v[2], run.across, run.defect, run.links);
+    if (c.at[1] > 20.0) {
+      EXPECT_GT(run.across, 20);
     }
-    const Diagnostics d = solver->diagnose();
-    std::printf("yc %.1f: mass change %.3e (relative), expected by links %.3e\n", yc,
-                (d.mass - m0) / m0, (boundary.expected_mass(m0) - m0) / m0);
-    EXPECT_TRUE(d.finite);
+    EXPECT_LT(std::abs(run.defect), 1e-12);
   }
+}
+
+// The balance of the rows a surface cuts runs inside the faces' parallel loop, one row per thread:
+// a box above the solver's parallel threshold (kParallelNodes = 16384) with a moving membrane
+// across y_high gives the same populations on 1 and 2 threads.
+TEST(ShearImages, BitIdenticalForOneAndTwoThreadsWithASurfaceAcrossTheFace) {
+  const FluidParams p = sheared_box(32, 32, 18, 1.3e-3);
+  std::vector<std::byte> state[2];
+  const int saved = omp_get_max_threads();
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    const MembraneRun run = run_membrane(p, {15.3, 31.2, 9.1}, {0.02, -5e-3, 1e-3}, 60);
+    EXPECT_GT(run.across, 20);
+    state[threads - 1] = run.state;
+  }
+  omp_set_num_threads(saved);
+  EXPECT_TRUE(state[0] == state[1]);
 }
