@@ -203,24 +203,37 @@ void LeesEdwardsFaces<T>::balance_row(T* f, int s, int k, int z, int zs) {
   const std::span<const int> src_cut = cut_source_.at(row_id(s, k, zs)),
                              dst_cut = cut_dest_.at(row_id(s, k, z));
   if (src_cut.empty() && dst_cut.empty()) return;  // delivers what it exports (weights sum to 1)
-  const int nx = g_.nx, i = side_[std::size_t(s)].dir[std::size_t(k)];
-  if (int(dst_cut.size()) == nx) return;  // nowhere to put it
+  const Side& side = side_[std::size_t(s)];
+  const int nx = g_.nx, i = side.dir[std::size_t(k)];
   // Populations are stored as deviations f - w_i: what leaves is the full w_i + p of each uncut
-  // source, what arrives the full w_i + D of each uncut destination.
+  // fluid source, what arrives the full w_i + D of each uncut fluid destination.
   //   Cut sources: their Galilean term stays in the row's export, only the raw p leaves it. The
   // bounce-back keeps f* = w_i + p at the node untransformed, so p is what did not cross; the
   // terms f_eq(u + V) - f_eq(u) of a node's five directions sum to zero, and leaving out the cut
   // one's would leave the other four's sum, about 3 w_i c_x V per cut link and step, in the fluid.
   const double* row = buffer_.data() + plane(s, k, zs) + 1;  // row[x] holds x
   double exported = 0.0;
-  for (int x = 0; x < nx; ++x) exported += row[x];
+  int senders = 0;
+  for (int x = 0; x < nx; ++x)
+    if (fluid(x, side.source_y, zs)) {
+      exported += row[x];
+      ++senders;
+    }
   const std::size_t first = cut_source_.first(row_id(s, k, zs));
   for (std::size_t j = 0; j < src_cut.size(); ++j) exported -= cut_raw_[first + j];
-  exported += (double(dst_cut.size()) - double(src_cut.size())) * weight(i);
+  senders -= int(src_cut.size());  // a link starts at a fluid node
   double delivered = 0.0;
-  for_each_uncut(dst_cut, nx, [&](int x) { delivered += double(f[dest_slot<Odd>(s, i, x, z)]); });
-  const double add = (exported - delivered) / double(nx - int(dst_cut.size()));
+  int receivers = 0;
   for_each_uncut(dst_cut, nx, [&](int x) {
+    if (!fluid(x, side.dest_y, z)) return;
+    delivered += double(f[dest_slot<Odd>(s, i, x, z)]);
+    ++receivers;
+  });
+  if (receivers == 0) return;  // nowhere to put it
+  const double add =
+      (exported - delivered + double(senders - receivers) * weight(i)) / double(receivers);
+  for_each_uncut(dst_cut, nx, [&](int x) {
+    if (!fluid(x, side.dest_y, z)) return;
     T& v = f[dest_slot<Odd>(s, i, x, z)];
     v = T(double(v) + add);
   });

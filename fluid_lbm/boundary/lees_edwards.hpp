@@ -39,7 +39,9 @@
 // installed, and each row (side, direction, z) with a cut is balanced after it is written: its
 // uncut destinations get, in equal shares, the difference between what its uncut sources export
 // and what they receive, in full populations (stored values are f - w_i, so a row with n_s cut
-// sources and n_d cut destinations also owes (n_d - n_s) w_i). A cut source's Galilean term stays
+// sources and n_d cut destinations also owes (n_d - n_s) w_i). Nodes inside a solid (the node
+// mask) are neither: their populations are not fluid, so in a cut row they are left out of both
+// the export and the receivers. A cut source's Galilean term stays
 // in the export (only its raw f*_i - w_i is taken out): the bounce-back keeps f* untransformed,
 // and the five terms of a node sum to zero only together; taking the whole transformed value out
 // leaves the other four's sum, about 3 w_i c_x U per cut link and step, in the fluid (measured:
@@ -48,7 +50,9 @@
 // defect over the whole row, not near the surface: it keeps the mass, it does not make the
 // interpolation next to the surface any more accurate.
 // `ShearImages.MassWithAMembraneAcrossTheFace` measures it (a membrane at rest and moving across
-// the face: round-off, from 2.1e-5 of the mass lost in 2000 steps without the balance).
+// the face: round-off, from 2.1e-5 of the mass lost in 2000 steps without the balance). Not
+// solved: a solid across the face, whose nodes in a face layer exchange populations with the
+// fluid also in rows without a cut (docs/formulas.md, "Lees-Edwards").
 //
 // AA pattern: after the even half-step the post-collision f*_i of a node sits in its own slot
 // opposite(i) and the odd half gathers direction i at d from slot opposite(i) of d - c_i (a ghost
@@ -127,6 +131,9 @@ class LeesEdwardsFaces {
   /// The moving links that cross the faces (FluidSolver::set_moving_link_parts, every time they
   /// are installed): the rows they cut are balanced (see "Mass" above). Replaces the last set.
   void set_cut_links(std::span<const ShearedLink> links);
+  /// Nodes that are not fluid (FluidSolver::set_node_mask: inside a solid), or nullptr: a cut
+  /// row's balance leaves them out on both ends. Not owned.
+  void set_mask(const std::vector<std::uint8_t>* mask) { mask_ = mask; }
 
  private:
   static constexpr int kCrossing = 5;  ///< D3Q19 directions with c_y = +1 (or -1)
@@ -148,6 +155,12 @@ class LeesEdwardsFaces {
   /// little; rows without cuts return at once.
   template <bool Odd>
   void balance_row(T* f, int side, int k, int z, int zs);
+  /// Node (x, y, z) is fluid (no mask, or its mask entry zero).
+  bool fluid(int x, int y, int z) const {
+    return mask_ == nullptr ||
+           (*mask_)[std::size_t(x) +
+                    std::size_t(g_.nx) * (std::size_t(y) + std::size_t(g_.ny) * z)] == 0;
+  }
   /// Where destination x of row (side, z) along direction i is written (see write_destinations).
   template <bool Odd>
   std::int64_t dest_slot(int side, int i, int x, int z) const {
@@ -175,6 +188,7 @@ class LeesEdwardsFaces {
   std::vector<double> cut_raw_;       ///< per cut source: its f*_i - w_i this half-step
   std::array<int, d3q19::Q> k_of_{};  ///< direction -> its index k on its side
   std::vector<std::uint64_t> keys_;   ///< set_cut_links' scratch
+  const std::vector<std::uint8_t>* mask_ = nullptr;
   std::size_t plane(int side, int k, int z) const {
     return ((std::size_t(side) * kCrossing + std::size_t(k)) * std::size_t(g_.nz) +
             std::size_t(z)) *
