@@ -1,10 +1,8 @@
 #include "fluid_lbm/boundary/lees_edwards.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
-
 #include "coupling_protocol/interface/flow_scales.hpp"
+
+#include <cmath>
 
 namespace lbfea::fluid {
 
@@ -19,22 +17,6 @@ std::array<double, 4> interpolation_weights(double s, bool cubic) {
   // Lagrange through the nodes -1, 0, 1, 2 at s in [0, 1); the weights sum to one.
   return {-s * (s - 1.0) * (s - 2.0) / 6.0, (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
           -(s + 1.0) * s * (s - 2.0) / 2.0, (s + 1.0) * s * (s - 1.0) / 6.0};
-}
-
-void ShearedCuts::rebuild(std::vector<std::uint64_t>& keys, int nx) {
-  for (std::uint32_t r : used_) span_[r] = {0, 0};
-  used_.clear();
-  std::sort(keys.begin(), keys.end());
-  x_.resize(keys.size());
-  for (std::size_t j = 0; j < keys.size(); ++j) {
-    const auto r = std::uint32_t(keys[j] / std::uint64_t(nx));
-    x_[j] = int(keys[j] % std::uint64_t(nx));
-    if (used_.empty() || used_.back() != r) {
-      used_.push_back(r);
-      span_[r][0] = std::uint32_t(j);
-    }
-    span_[r][1] = std::uint32_t(j + 1);
-  }
 }
 
 template <class T>
@@ -56,37 +38,9 @@ LeesEdwardsFaces<T>::LeesEdwardsFaces(const Grid& g, std::int64_t stride, double
     side.velocity = s == 0 ? -velocity : velocity;
     int k = 0;
     for (int i = 1; i < Q; ++i)
-      if (c[i][1] == cy) {
-        k_of_[std::size_t(i)] = k;
-        side.dir[std::size_t(k++)] = i;
-      }
+      if (c[i][1] == cy) side.dir[std::size_t(k++)] = i;
   }
   buffer_.assign(2 * kCrossing * std::size_t(g.nz) * row_length(), 0.0);
-  cut_source_.resize(2 * kCrossing * std::size_t(g.nz));
-  cut_dest_.resize(2 * kCrossing * std::size_t(g.nz));
-}
-
-template <class T>
-void LeesEdwardsFaces<T>::set_cut_links(std::span<const ShearedLink> links) {
-  // A link along i from a node of side s's source layer keeps f*_i at its node (a cut source of
-  // side s, direction i) and overwrites what the other side delivers to the same node along
-  // opposite(i) (a cut destination there): through y_high the bottom layer's arrivals along c_y =
-  // +1, through y_low the top layer's along c_y = -1. Both slot pairs coincide in either parity
-  // (the bounce-back's src and dst in FluidSolver::set_moving_link_parts are a source slot read by
-  // transform_sources and a destination slot written by write_destinations).
-  const auto nx = std::uint64_t(g_.nx);
-  for (int kind = 0; kind < 2; ++kind) {
-    keys_.clear();
-    for (const ShearedLink& l : links) {
-      const int s = c[l.dir][1] == 1 ? 0 : 1;
-      if (c[l.dir][1] == 0 || l.y != side_[std::size_t(s)].source_y)
-        throw std::invalid_argument("Lees-Edwards faces: a link that does not cross a face");
-      const int side = kind == 0 ? s : 1 - s, dir = kind == 0 ? l.dir : opposite(l.dir);
-      keys_.push_back(row_id(side, k_of_[std::size_t(dir)], l.z) * nx + std::uint64_t(l.x));
-    }
-    (kind == 0 ? cut_source_ : cut_dest_).rebuild(keys_, g_.nx);
-  }
-  cut_raw_.assign(cut_source_.size(), 0.0);
 }
 
 template <class T>
@@ -130,25 +84,6 @@ void LeesEdwardsFaces<T>::transform_sources(const T* f, const BodyForce<T>& F, i
     for (std::size_t j = nx + 1; j < n; ++j) row[j] = row[(j - 1) % nx + 1];
     row[0] = row[nx];
   }
-  keep_cut_sources<Odd>(f, s, z);
-}
-
-template <class T>
-template <bool Odd>
-void LeesEdwardsFaces<T>::keep_cut_sources(const T* f, int s, int z) {
-  const Side& side = side_[std::size_t(s)];
-  for (int k = 0; k < kCrossing; ++k) {
-    const std::size_t row = row_id(s, k, z);
-    const std::span<const int> cut = cut_source_.at(row);
-    const int i = side.dir[std::size_t(k)];
-    for (std::size_t j = 0; j < cut.size(); ++j) {
-      // The slot transform_sources read p[i] from, which the bounce-back reads too.
-      const std::int64_t node = g_.index(cut[j], side.source_y, z);
-      cut_raw_[cut_source_.first(row) + j] =
-          Odd ? double(f[std::int64_t(i) * st_ + node + g_.offset(i)])
-              : double(f[std::int64_t(opposite(i)) * st_ + node]);
-    }
-  }
 }
 
 template <class T>
@@ -177,67 +112,7 @@ void LeesEdwardsFaces<T>::write_destinations(T* f, int s, int z, double delta) {
           Odd ? std::int64_t(i) * st_ + d : std::int64_t(opposite(i)) * st_ + d - g_.offset(i);
       f[slot] = T(v);
     }
-    balance_row<Odd>(f, s, k, z, zs);
   }
-}
-
-namespace {
-
-/// Calls fn(x) for x = 0 .. nx - 1 not in `cut` (sorted).
-template <class Fn>
-void for_each_uncut(std::span<const int> cut, int nx, Fn fn) {
-  std::size_t next = 0;
-  for (int x = 0; x < nx; ++x) {
-    if (next < cut.size() && cut[next] == x) {
-      ++next;
-      continue;
-    }
-    fn(x);
-  }
-}
-
-}  // namespace
-
-template <class T>
-template <bool Odd>
-void LeesEdwardsFaces<T>::balance_row(T* f, int s, int k, int z, int zs) {
-  const std::span<const int> src_cut = cut_source_.at(row_id(s, k, zs)),
-                             dst_cut = cut_dest_.at(row_id(s, k, z));
-  if (src_cut.empty() && dst_cut.empty()) return;  // delivers what it exports (weights sum to 1)
-  const Side& side = side_[std::size_t(s)];
-  const int nx = g_.nx, i = side.dir[std::size_t(k)];
-  // Populations are stored as deviations f - w_i: what leaves is the full w_i + p of each uncut
-  // fluid source, what arrives the full w_i + D of each uncut fluid destination.
-  //   Cut sources: their Galilean term stays in the row's export, only the raw p leaves it. The
-  // bounce-back keeps f* = w_i + p at the node untransformed, so p is what did not cross; the
-  // terms f_eq(u + V) - f_eq(u) of a node's five directions sum to zero, and leaving out the cut
-  // one's would leave the other four's sum, about 3 w_i c_x V per cut link and step, in the fluid.
-  const double* row = buffer_.data() + plane(s, k, zs) + 1;  // row[x] holds x
-  double exported = 0.0;
-  int senders = 0;
-  for (int x = 0; x < nx; ++x)
-    if (fluid(x, side.source_y, zs)) {
-      exported += row[x];
-      ++senders;
-    }
-  const std::size_t first = cut_source_.first(row_id(s, k, zs));
-  for (std::size_t j = 0; j < src_cut.size(); ++j) exported -= cut_raw_[first + j];
-  senders -= int(src_cut.size());  // a link starts at a fluid node
-  double delivered = 0.0;
-  int receivers = 0;
-  for_each_uncut(dst_cut, nx, [&](int x) {
-    if (!fluid(x, side.dest_y, z)) return;
-    delivered += double(f[dest_slot<Odd>(s, i, x, z)]);
-    ++receivers;
-  });
-  if (receivers == 0) return;  // nowhere to put it
-  const double add =
-      (exported - delivered + double(senders - receivers) * weight(i)) / double(receivers);
-  for_each_uncut(dst_cut, nx, [&](int x) {
-    if (!fluid(x, side.dest_y, z)) return;
-    T& v = f[dest_slot<Odd>(s, i, x, z)];
-    v = T(double(v) + add);
-  });
 }
 
 template <class T>

@@ -32,27 +32,6 @@
 // sum to zero at every node (for D3Q19 with the second-order equilibrium: sum w_i c_ix over them is
 // 0 and the quadratic terms cancel, 4.5 sum w c_x^2 = 1.5 sum w = 1/4). `LeesEdwards.MassIsKept`
 // measures the drift over 10^4 steps (round-off).
-//   Surfaces across a face (particle/shear_images.hpp) break this: a moving link from a source
-// node through the face bounces f*_i back to its node (a cut source: it does not cross, yet the
-// interpolation still carries it), and one from a destination node overwrites what the faces
-// delivered there (a cut destination). `set_cut_links` takes those links each time they are
-// installed, and each row (side, direction, z) with a cut is balanced after it is written: its
-// uncut destinations get, in equal shares, the difference between what its uncut sources export
-// and what they receive, in full populations (stored values are f - w_i, so a row with n_s cut
-// sources and n_d cut destinations also owes (n_d - n_s) w_i). Nodes inside a solid (the node
-// mask) are neither: their populations are not fluid, so in a cut row they are left out of both
-// the export and the receivers. A cut source's Galilean term stays
-// in the export (only its raw f*_i - w_i is taken out): the bounce-back keeps f* untransformed,
-// and the five terms of a node sum to zero only together; taking the whole transformed value out
-// leaves the other four's sum, about 3 w_i c_x U per cut link and step, in the fluid (measured:
-// about 40 times the defect it was meant to remove). Rows without cuts are not touched, and a box
-// without links through the faces pays a few empty-list checks per row. The balance spreads the
-// defect over the whole row, not near the surface: it keeps the mass, it does not make the
-// interpolation next to the surface any more accurate.
-// `ShearImages.MassWithAMembraneAcrossTheFace` measures it (a membrane at rest and moving across
-// the face: round-off, from 2.1e-5 of the mass lost in 2000 steps without the balance). Not
-// solved: a solid across the face, whose nodes in a face layer exchange populations with the
-// fluid also in rows without a cut (docs/formulas.md, "Lees-Edwards").
 //
 // AA pattern: after the even half-step the post-collision f*_i of a node sits in its own slot
 // opposite(i) and the odd half gathers direction i at d from slot opposite(i) of d - c_i (a ghost
@@ -64,7 +43,6 @@
 
 #include <array>
 #include <cstdint>
-#include <span>
 #include <vector>
 
 #include "fluid_lbm/boundary/faces.hpp"
@@ -77,33 +55,6 @@ namespace lbfea::fluid {
 double lees_edwards_offset(double velocity, long t, int nx);
 /// Weights of the stencil nodes m - 1 .. m + 2 at fraction s in [0, 1) (linear: the middle two).
 std::array<double, 4> interpolation_weights(double s, bool cubic);
-
-/// A moving-boundary link through a Lees-Edwards face: from node (x, y, z) of the top layer
-/// (y = ny - 1) along a direction with c_y = +1, or of the bottom layer (y = 0) with c_y = -1.
-struct ShearedLink {
-  int x = 0, y = 0, z = 0, dir = 0;
-};
-
-/// The x positions of one kind of cut (sources or destinations) per row (side, k, z) of the
-/// faces, sorted; rebuilt in time proportional to the number of cuts (the rows used last time are
-/// cleared, not all of them).
-class ShearedCuts {
- public:
-  void resize(std::size_t rows) { span_.assign(rows, {0, 0}); }
-  /// keys: row * nx + x, any order, distinct; sorted in place.
-  void rebuild(std::vector<std::uint64_t>& keys, int nx);
-  std::span<const int> at(std::size_t row) const {
-    return {x_.data() + span_[row][0], x_.data() + span_[row][1]};
-  }
-  /// Index of row's first cut in the whole list (cuts are numbered row after row).
-  std::size_t first(std::size_t row) const { return span_[row][0]; }
-  std::size_t size() const { return x_.size(); }
-
- private:
-  std::vector<int> x_;
-  std::vector<std::array<std::uint32_t, 2>> span_;  ///< per row: [begin, end) into x_
-  std::vector<std::uint32_t> used_;                 ///< rows with cuts
-};
 
 template <class T>
 class LeesEdwardsFaces {
@@ -128,12 +79,6 @@ class LeesEdwardsFaces {
   /// inside the parallel region after the sweep's barrier; collective.
   template <bool Odd>
   void apply(T* f, long t);
-  /// The moving links that cross the faces (FluidSolver::set_moving_link_parts, every time they
-  /// are installed): the rows they cut are balanced (see "Mass" above). Replaces the last set.
-  void set_cut_links(std::span<const ShearedLink> links);
-  /// Nodes that are not fluid (FluidSolver::set_node_mask: inside a solid), or nullptr: a cut
-  /// row's balance leaves them out on both ends. Not owned.
-  void set_mask(const std::vector<std::uint8_t>* mask) { mask_ = mask; }
 
  private:
   static constexpr int kCrossing = 5;  ///< D3Q19 directions with c_y = +1 (or -1)
@@ -148,26 +93,6 @@ class LeesEdwardsFaces {
   void transform_sources(const T* f, const BodyForce<T>& F, int side, int z);
   template <bool Odd>
   void write_destinations(T* f, int side, int z, double delta);
-  /// The raw f*_i of the cut sources of rows (side, k, z), kept for balance_row.
-  template <bool Odd>
-  void keep_cut_sources(const T* f, int side, int z);
-  /// Spreads over the uncut destinations of row (side, k, z) what it delivers too much or too
-  /// little; rows without cuts return at once.
-  template <bool Odd>
-  void balance_row(T* f, int side, int k, int z, int zs);
-  /// Node (x, y, z) is fluid (no mask, or its mask entry zero).
-  bool fluid(int x, int y, int z) const {
-    return mask_ == nullptr ||
-           (*mask_)[std::size_t(x) +
-                    std::size_t(g_.nx) * (std::size_t(y) + std::size_t(g_.ny) * z)] == 0;
-  }
-  /// Where destination x of row (side, z) along direction i is written (see write_destinations).
-  template <bool Odd>
-  std::int64_t dest_slot(int side, int i, int x, int z) const {
-    const std::int64_t d = g_.index(x, side_[std::size_t(side)].dest_y, z);
-    return Odd ? std::int64_t(i) * st_ + d
-               : std::int64_t(d3q19::opposite(i)) * st_ + d - g_.offset(i);
-  }
 
   Grid g_;
   std::int64_t st_ = 0;
@@ -179,16 +104,6 @@ class LeesEdwardsFaces {
   /// so a stencil never needs a modulo.
   std::vector<double> buffer_;
   std::size_t row_length() const { return 2 * std::size_t(g_.nx) + 4; }
-  std::size_t row_id(int side, int k, int z) const {
-    return (std::size_t(side) * kCrossing + std::size_t(k)) * std::size_t(g_.nz) + std::size_t(z);
-  }
-  /// Rows cut by moving links (set_cut_links): sources whose population the link bounces back,
-  /// and destinations whose delivered value the link overwrites.
-  ShearedCuts cut_source_, cut_dest_;
-  std::vector<double> cut_raw_;       ///< per cut source: its f*_i - w_i this half-step
-  std::array<int, d3q19::Q> k_of_{};  ///< direction -> its index k on its side
-  std::vector<std::uint64_t> keys_;   ///< set_cut_links' scratch
-  const std::vector<std::uint8_t>* mask_ = nullptr;
   std::size_t plane(int side, int k, int z) const {
     return ((std::size_t(side) * kCrossing + std::size_t(k)) * std::size_t(g_.nz) +
             std::size_t(z)) *

@@ -305,6 +305,9 @@ void FluidParticipant::publish_tractions() {
 
 void FluidParticipant::check() {
   d_ = solver_->diagnose();
+  // Surfaces across Lees-Edwards faces: the faces' interpolation drifts the mass a little; it is
+  // put back here and reported (ParticleBoundary::correct_shear_face_mass).
+  d_.mass += boundary_->correct_shear_face_mass(*solver_, d_.mass, d0_.mass);
   check_stability(d_,
                   {boundary_->expected_mass(d0_.mass), d0_.mass,
                    "fluid mass off its bookkeeping (initial + refilled - covered + moved by the "
@@ -325,6 +328,8 @@ coupling::RunResult FluidParticipant::report() {
   m["mass_added"] = boundary_->mass_added();
   m["mass_removed"] = boundary_->mass_removed();
   m["mass_by_links"] = boundary_->mass_by_links();
+  if (setup_.params.faces.lees_edwards())
+    m["mass_corrected_at_lees_edwards_faces"] = boundary_->mass_corrected() / d0_.mass;
   m["mass_bookkeeping_error"] = (d_.mass - boundary_->expected_mass(d0_.mass)) / d0_.mass;
   m["membrane_nodes_switched"] = links_.switched;
   m["mlups"] = step_s_ > 0 ? volume * double(r.steps) / step_s_ / 1e6 : 0.0;

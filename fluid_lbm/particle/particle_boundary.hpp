@@ -145,6 +145,16 @@ class ParticleBoundary {
   /// link into each, and the pair then pumps mass.
   void stepped() { mass_links_ += link_mass_rate_; }
   double mass_by_links() const { return mass_links_; }  ///< since the first update
+  /// Between Lees-Edwards faces, a surface across a face: the faces interpolate the populations
+  /// that cross at a non-integer offset, and next to the surface the stencil takes some from its
+  /// other side, so the fluid's mass drifts off the books (measured: 2.7e-6 of the mass in 3000
+  /// steps of a capsule straddling the face, ShearImages tests and docs/formulas.md). Given the
+  /// fluid's mass now (diagnose()), when a link has crossed a face since the last call, adds the
+  /// difference from expected_mass(initial) back to the fluid, spread evenly over its nodes
+  /// (FluidSolver::add_density), and returns it; otherwise returns 0 and changes nothing (a
+  /// drift with no link through a face is a fault, for the mass check to report).
+  double correct_shear_face_mass(FluidSolver& solver, double mass, double initial);
+  double mass_corrected() const { return mass_corrected_; }  ///< the sum of the corrections
   /// The fluid mass the bookkeeping expects: initial + refilled - covered + moved by the links.
   double expected_mass(double initial) const {
     return initial + mass_added_ - mass_removed_ + mass_links_;
@@ -170,7 +180,6 @@ class ParticleBoundary {
     /// Between Lees-Edwards faces: the surface with its images (shear_images.hpp); the links'
     /// triangles are the real surface's.
     ShearImages images;
-    double frame_mass_rate = 0.0;  ///< images' +-U share of the links' moving-wall mass rate
     // This update's work (kept to reuse the storage).
     std::vector<std::int64_t> enclosed, added, gone;
     std::vector<std::int32_t> kept;
@@ -198,6 +207,8 @@ class ParticleBoundary {
   void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
   void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
   static void add_link(State& st, const SurfaceState& s, const LinkCut& cut);
+  /// The link leaves the box through a Lees-Edwards face (from the top layer up, the bottom down).
+  bool through_shear_face(const MovingLink& l) const;
   /// Where a link crosses the surface it was found on (solver frame, unwrapped).
   static std::array<double, 3> crossing_point(const State& st, const LinkCut& cut);
   static void sort_links(State& st);
@@ -214,6 +225,9 @@ class ParticleBoundary {
   bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
   double link_mass_rate_ = 0.0, mass_links_ = 0.0;
+  bool crossed_face_ =
+      false;  ///< a link went through a Lees-Edwards face since the last correction
+  double mass_corrected_ = 0.0;
 };
 
 }  // namespace lbfea::fluid

@@ -26,8 +26,6 @@ SurfaceState ShearImages::seen(const SurfaceState& s, long t) {
   if (below) shifts.push_back({-delta, -double(ny_), -velocity_});
   if (above) shifts.push_back({delta, double(ny_), velocity_});
   copies_ = 1 + int(shifts.size());
-  frame_u_.clear();
-  for (const Shift& sh : shifts) frame_u_.push_back(sh.du);
   xyz_.assign(s.xyz.begin(), s.xyz.end());
   v_.assign(s.velocity.begin(), s.velocity.end());
   triangles_.assign(s.triangles.begin(), s.triangles.end());

@@ -37,11 +37,6 @@ class ShearImages {
   SurfaceState seen(const SurfaceState& s, long t);
   /// How many copies the last seen() gave (1: the surface alone).
   int copies() const { return copies_; }
-  /// The x velocity copy c of the last seen() was given on top of the particle's (0, -U or +U):
-  /// the change of frame across the face, not a motion of the surface.
-  double frame_velocity(int copy) const {
-    return copy == 0 ? 0.0 : frame_u_[std::size_t(copy - 1)];
-  }
 
   /// A copy is added when the surface comes this close to a face (solver frame): a link reaches
   /// one spacing beyond its node, and the top layer's nodes sit half a spacing inside the face.
@@ -54,7 +49,6 @@ class ShearImages {
   int copies_ = 1;
   std::vector<double> xyz_, v_;
   std::vector<std::int32_t> triangles_;
-  std::vector<double> frame_u_;
 };
 
 }  // namespace lbfea::fluid

@@ -191,29 +191,21 @@ class LatticeSolver final : public FluidSolver {
                         std::uint32_t(std::int64_t(o) * st + n)};
       moving_add_[k] = T(-6.0 * weight(i) * cu);
     };
-    const bool sheared = shear_.active();
-    sheared_parts_.resize(parts.size());
 #pragma omp parallel for schedule(dynamic) if (first.back() >= 4096)
     for (std::size_t p = 0; p < parts.size(); ++p) {
       // A particle's links come sorted by node: the storage index is found once per node.
       std::int64_t node = -1, n = 0;
-      int x = 0, y = 0, z = 0;
-      sheared_parts_[p].clear();
       for (std::size_t j = 0; j < parts[p].size(); ++j) {
         const MovingLink& l = parts[p][j];
         if (l.node != node) {
           node = l.node;
-          x = int(node % g.nx);
-          y = int((node / g.nx) % g.ny);
-          z = int(node / (std::int64_t(g.nx) * g.ny));
+          const int x = int(node % g.nx), y = int((node / g.nx) % g.ny),
+                    z = int(node / (std::int64_t(g.nx) * g.ny));
           n = g.index(x, y, z);
         }
         install(l, first[p] + j, n);
-        if (sheared && crosses_sheared_face(y, l.dir))
-          sheared_parts_[p].push_back({x, y, z, l.dir});
       }
     }
-    if (sheared) install_sheared_links();
   }
   const std::vector<double>& link_momentum() const override {
     return moving_momentum_;
@@ -222,7 +214,6 @@ class LatticeSolver final : public FluidSolver {
     if (mask != nullptr && std::int64_t(mask->size()) != p_.grid.interior_nodes())
       throw std::invalid_argument("node mask: one entry per node expected");
     mask_ = mask;
-    if (shear_.active()) shear_.set_mask(mask);
   }
 
   void set_node_state(int x, int y, int z, const NodeState& s) override {
@@ -236,6 +227,25 @@ class LatticeSolver final : public FluidSolver {
       for (int i = 0; i < Q; ++i) pop_[i][node] = T(v[i]);
     else
       for (int i = 0; i < Q; ++i) pop_[opposite(i)][node - p_.grid.offset(i)] = T(v[i]);
+  }
+
+  void add_density(double delta) override {
+    const Grid& g = p_.grid;
+    const std::uint8_t* mask = mask_ != nullptr ? mask_->data() : nullptr;
+    const bool even = (t_ & 1) == 0;
+#pragma omp parallel for schedule(static) if (g.interior_nodes() >= kParallelNodes)
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          if (mask != nullptr && mask[x + std::int64_t(g.nx) * (y + std::int64_t(g.ny) * z)] != 0)
+            continue;
+          const std::int64_t node = g.index(x, y, z);
+          // The arriving populations' slots, as set_node_state writes them (each node its own).
+          for (int i = 0; i < Q; ++i) {
+            T& v = even ? pop_[i][node] : pop_[opposite(i)][node - g.offset(i)];
+            v = T(double(v) + weight(i) * delta);
+          }
+        }
   }
 
   NodeState node_state(int x, int y, int z) const override {
@@ -332,20 +342,6 @@ class LatticeSolver final : public FluidSolver {
     for (int a = 0; a < 3; ++a) m[1 + a] = (j[a] + 0.5 * p_.body_force[a]) / rho;
   }
 
-  /// A link from layer y along dir leaves through a Lees-Edwards face (the top layer up, the
-  /// bottom one down).
-  bool crosses_sheared_face(int y, int dir) const {
-    return (y == p_.grid.ny - 1 && c[dir][1] == 1) || (y == 0 && c[dir][1] == -1);
-  }
-  /// Hands the links through the faces to them, in part order: their rows are balanced there so
-  /// that the bounce-back and the interpolation together keep the mass (lees_edwards.hpp).
-  void install_sheared_links() {
-    sheared_links_.clear();
-    for (const auto& part : sheared_parts_)
-      sheared_links_.insert(sheared_links_.end(), part.begin(), part.end());
-    shear_.set_cut_links(sheared_links_);
-  }
-
   template <class Op>
   void dispatch(long n, bool force, bool node_tau) {
     if (force) {
@@ -434,8 +430,6 @@ class LatticeSolver final : public FluidSolver {
   std::vector<T> moving_add_;
   std::vector<T> moving_value_;
   std::vector<double> moving_momentum_;
-  std::vector<std::vector<ShearedLink>> sheared_parts_;  ///< per part: links through the faces
-  std::vector<ShearedLink> sheared_links_;
   const std::vector<std::uint8_t>* mask_ = nullptr;
   long t_ = 0;
 };

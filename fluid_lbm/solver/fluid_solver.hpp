@@ -126,6 +126,10 @@ class FluidSolver {
   virtual void set_node_state(int x, int y, int z, const NodeState& s) = 0;
   /// Density and force-corrected velocity at one node at the current time.
   virtual NodeState node_state(int x, int y, int z) const = 0;
+  /// Adds `delta` to the density of every node not masked (set_node_mask): w_i delta to each of
+  /// its arriving populations, which leaves its momentum as it is. A mass correction (see
+  /// ParticleBoundary::correct_shear_face_mass); one pass over the populations.
+  virtual void add_density(double delta) = 0;
   /// The x-momentum that crossed the plane between node layers y and y + 1 (0 <= y < ny - 1) in
   /// the +y direction during the last streaming, per unit area (mean over the plane): the
   /// populations now arriving at layer y + 1 from below minus those arriving at layer y from

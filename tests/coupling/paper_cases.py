@@ -23,7 +23,9 @@ Bounds and where they come from (the case files state the measured figures):
                     membrane = the rigid sphere in the same box (the bounds are stated where checked).
   stability_plate   the shipped plate (m = 4) rings down.
   *_unbounded       (paper 2.6) the sphere's stresslet between Lees-Edwards faces nearer the dilute
-                    limit than between walls; a capsule deforms as between walls equally far apart.
+                    limit than between walls; a capsule deforms as between walls equally far apart;
+                    the capsule centred on a face (its image across) as in the mid-plane within 1 %,
+                    the rigid sphere within 3 % (measured 2.0 %: see docs/formulas.md).
   pair_passing      (paper 2.5's near contact) two rigid spheres and, in pair_passing_capsules, two capsules
                     pass each other in wall-bounded shear: they pass, no overlap (smallest link-wise gap > 0;
                     an overlap stops the run), the half-turn symmetry of the trajectories within 0.05 R (the
@@ -136,6 +138,39 @@ with tempfile.TemporaryDirectory() as tmp:
         du, dw = cu["metrics"]["solid"]["value"], cw["metrics"]["solid"]["value"]
         check("capsule_shear_unbounded.same_D_as_walls", abs(du - dw) < 0.01 * dw,
               f"D = {du:.5f} unbounded, {dw:.5f} between walls 64 apart (within 1 %)")
+    # Particle images across the Lees-Edwards faces (paper 2.6): the same capsule started on the
+    # face (y = 64, moved at once to y = 0, then across and back as it wobbles) deforms as the one
+    # in the mid-plane: measured D 0.09659 against 0.09718 (-0.6 %), S12 -0.7 %; bound 1 % (the
+    # issue's, for the capsule between walls). The faces' mass drift is put back and reported
+    # (measured 2.75e-6 of the mass over the run; bound 1e-5), the books then exact.
+    cf = run("capsule_shear_unbounded", os.path.join(tmp, "capsule_on_face"),
+             "--set", "solid.particle[0].position=[16.0,64.0,16.0]")
+    if cu and cf:
+        mf, mu_c = cf["metrics"], cu["metrics"]["solid"]
+        du = mu_c["value"]
+        df, pf, pc = mf["solid"]["value"], mf["solid"]["particles"][0], mu_c["particles"][0]
+        check("capsule_on_shear_face.same_D", abs(df - du) < 0.01 * du,
+              f"D = {df:.5f} centred on the face, {du:.5f} in the mid-plane (within 1 %)")
+        check("capsule_on_shear_face.same_S12", abs(pf["S12"] - pc["S12"]) < 0.01 * abs(pc["S12"]),
+              f"S12 = {pf['S12']:.5f} on the face, {pc['S12']:.5f} in the mid-plane (within 1 %)")
+        check("capsule_on_shear_face.crossed", mf["solid"]["lees_edwards_crossings"] >= 1,
+              f"{mf['solid']['lees_edwards_crossings']} moves across the faces")
+        corr = mf["fluid"]["mass_corrected_at_lees_edwards_faces"]
+        check("capsule_on_shear_face.mass", abs(corr) < 1e-5 and
+              abs(mf["fluid"]["mass_bookkeeping_error"]) < 1e-12,
+              f"mass put back {corr:.3e} (bound 1e-5), books off by "
+              f"{mf['fluid']['mass_bookkeeping_error']:.1e}")
+    # A rigid sphere across the face: next to a solid through the face the interpolation's stencil
+    # reaches the solid's interior nodes, which are not fluid; measured S12 -2.0 % against the
+    # mid-plane. Bound 3 %, so that it is watched (the target is the capsule's 1 %).
+    if u:
+        sf = run("sphere_stresslet_unbounded", os.path.join(tmp, "stresslet_on_face"),
+                 "--set", "solid.particle[0].position=[20.0,40.0,20.0]")
+        if sf:
+            a, b = sf["metrics"]["solid"]["normalised_stresslet"], u["metrics"]["solid"]["normalised_stresslet"]
+            check("sphere_on_shear_face.S12", abs(a - b) < 0.03 * b,
+                  f"S12 / (5/6 pi mu D^3 E12) = {a:.4f} centred on the face, {b:.4f} in the mid-plane "
+                  "(within 3 %)")
     # The stresslet of a fluid-filled membrane (3.4): its link sum is the net traction of both
     # sides, so the velocity term carries -(mu - mu_in). Same fluid inside and out, the capsule
     # case's box (a = 6, walls 32 apart), 1000 steps:

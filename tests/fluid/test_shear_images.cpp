@@ -100,17 +100,19 @@ namespace {
 
 /// A membrane sphere of radius 5 centred at `at`, moving rigidly at `v` (its nodes moved every
 /// step, its links found again every step), in the sheared box `p` started from the uniform shear;
-/// `steps` steps. Gives the fluid's mass change relative to what the links' bookkeeping expects
-/// (ParticleBoundary::expected_mass), over the initial mass, and the links through a face at the
-/// start.
+/// `steps` steps. With `check` > 0 the mass correction of a coupled run's checks
+/// (ParticleBoundary::correct_shear_face_mass) every `check` steps. Gives the fluid's mass change
+/// relative to what the links' bookkeeping expects (ParticleBoundary::expected_mass), over the
+/// initial mass, the corrections' sum, and the links through a face at the start.
 struct MembraneRun {
-  double defect = 0.0;  ///< (mass - expected) / m0
-  double links = 0.0;   ///< (expected - m0) / m0: the links' moving-wall terms
+  double defect = 0.0;     ///< (mass - expected) / m0 at the end
+  double corrected = 0.0;  ///< sum of the corrections / m0
+  double links = 0.0;      ///< (expected - m0) / m0: the links' moving-wall terms
   int across = 0;
   std::vector<std::byte> state;
 };
 MembraneRun run_membrane(const FluidParams& p, std::array<double, 3> at, std::array<double, 3> v,
-                         int steps) {
+                         int steps, int check = 0) {
   auto solver = FluidSolver::create(p, Precision::Double);
   const Grid& g = p.grid;
   const double U = p.faces.lees_edwards_velocity;
@@ -133,10 +135,13 @@ MembraneRun run_membrane(const FluidParams& p, std::array<double, 3> at, std::ar
     solver->advance(1);
     boundary.stepped();
     for (std::size_t k = 0; k < sphere.mesh.xyz.size(); ++k) sphere.mesh.xyz[k] += sphere.vel[k];
+    if (check > 0 && (s + 1) % check == 0)
+      boundary.correct_shear_face_mass(*solver, solver->diagnose().mass, m0);
   }
   const Diagnostics d = solver->diagnose();
   EXPECT_TRUE(d.finite);
   run.defect = (d.mass - boundary.expected_mass(m0)) / m0;
+  run.corrected = boundary.mass_corrected() / m0;
   run.links = (boundary.expected_mass(m0) - m0) / m0;
   solver->save(run.state);
   return run;
@@ -144,13 +149,22 @@ MembraneRun run_membrane(const FluidParams& p, std::array<double, 3> at, std::ar
 
 }  // namespace
 
-// A membrane straddling the face keeps the fluid's mass: the links through the face bounce back
-// populations the Lees-Edwards interpolation also carries across, and overwrite some it delivers;
-// the faces balance each row they cut (lees_edwards.hpp, "Mass"). Without that balance the sphere
-// at rest across y_high lost 2.1e-5 of the mass in 2000 steps (the one in the middle 0). The same
-// sphere moving with the shear at its centre, and across the face, changes its links every step.
-// Bound: 1e-12 relative after 2000 steps; 9216 nodes, so 1e-8 in mass, well above the round-off
-// of the sums (each row's balance to about 1e-16 per step) and far below the defect it removes.
+// What a membrane straddling the face does to the fluid's mass, and its correction. The faces
+// interpolate the populations that cross at the offset Delta, and next to the surface the stencil
+// takes some from its other side (the links through the face bounce back populations the
+// interpolation also carries across, and overwrite some it delivers): the mass drifts off the
+// books. Three spheres, 2000 steps: at rest in the middle (no link through a face), at rest across
+// y_high, and across it moving with the shear at its centre (its links change every step).
+//  * Uncorrected: the one in the middle keeps its mass to round-off; across the face the drift
+//    measured 2.0e-5 (at rest) and 6.7e-6 (moving) of the mass. Bound 1e-4: five times the worst
+//    measured, so that a fault in the links through the face (a solid's mask ignored there gave
+//    5e-2) fails while the interpolation's own error passes.
+//  * Corrected every 100 steps, as a coupled run's checks do: off the books by round-off (1e-12
+//    relative over 9216 nodes), the corrections summing to the uncorrected drift within 10 % (the
+//    correction hardly changes the flow), and none at all for the sphere in the middle.
+// A scheme that balanced each cut row of the faces instead (exact to round-off here) changed a
+// capsule's Taylor deformation across the face from 0.0966 to 0.062 or 0.235, by which of the
+// links' terms it balanced: moving mass along a whole row moves it across the membrane.
 TEST(ShearImages, MassWithAMembraneAcrossTheFace) {
   const int nx = 24, ny = 24, nz = 16;
   const double gammadot = 1e-3;
@@ -162,28 +176,37 @@ TEST(ShearImages, MassWithAMembraneAcrossTheFace) {
   for (const Case& c :
        {Case{{11.3, 12.0, 8.2}, {0.0, 0.0, 0.0}}, Case{{11.3, 23.6, 8.2}, {0.0, 0.0, 0.0}},
         Case{{11.3, 23.6, 8.2}, {u_top, -1e-3, 2e-4}}}) {
-    const MembraneRun run = run_membrane(p, c.at, c.v, 2000);
+    const MembraneRun free = run_membrane(p, c.at, c.v, 2000);
+    const MembraneRun fixed = run_membrane(p, c.at, c.v, 2000, 100);
     std::printf(
-        "centre y %.1f, velocity (%.4f, %.4f, %.4f): %d links through a face; mass change less "
-        "the links' terms %.3e, the links' terms %.3e (relative)\n",
-        c.at[1], c.v[0], c.v[1], c.v[2], run.across, run.defect, run.links);
+        "centre y %.1f, velocity (%.4f, %.4f, %.4f): %d links through a face; uncorrected mass "
+        "change less the links' terms %.3e; corrected %.3e, corrections %.3e; the links' terms "
+        "%.3e (relative)\n",
+        c.at[1], c.v[0], c.v[1], c.v[2], free.across, free.defect, fixed.defect, fixed.corrected,
+        free.links);
+    EXPECT_LT(std::abs(fixed.defect), 1e-12);
     if (c.at[1] > 20.0) {
-      EXPECT_GT(run.across, 20);
+      EXPECT_GT(free.across, 20);
+      EXPECT_GT(std::abs(free.defect), 1e-9);  // the drift is there to correct
+      EXPECT_LT(std::abs(free.defect), 1e-4);
+      EXPECT_NEAR(-fixed.corrected, free.defect, 0.1 * std::abs(free.defect));
+    } else {
+      EXPECT_LT(std::abs(free.defect), 1e-12);
+      EXPECT_EQ(fixed.corrected, 0.0);
     }
-    EXPECT_LT(std::abs(run.defect), 1e-12);
   }
 }
 
-// The balance of the rows a surface cuts runs inside the faces' parallel loop, one row per thread:
-// a box above the solver's parallel threshold (kParallelNodes = 16384) with a moving membrane
-// across y_high gives the same populations on 1 and 2 threads.
+// Images and links through the faces on all threads: a box above the solver's parallel threshold
+// (kParallelNodes = 16384) with a moving membrane across y_high and the mass correction every 20
+// steps gives the same populations on 1 and 2 threads.
 TEST(ShearImages, BitIdenticalForOneAndTwoThreadsWithASurfaceAcrossTheFace) {
   const FluidParams p = sheared_box(32, 32, 18, 1.3e-3);
   std::vector<std::byte> state[2];
   const int saved = omp_get_max_threads();
   for (int threads : {1, 2}) {
     omp_set_num_threads(threads);
-    const MembraneRun run = run_membrane(p, {15.3, 31.2, 9.1}, {0.02, -5e-3, 1e-3}, 60);
+    const MembraneRun run = run_membrane(p, {15.3, 31.2, 9.1}, {0.02, -5e-3, 1e-3}, 60, 20);
     EXPECT_GT(run.across, 20);
     state[threads - 1] = run.state;
   }
