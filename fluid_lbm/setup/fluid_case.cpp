@@ -209,7 +209,7 @@ void check_lees_edwards(const coupling::Case& c) {
   if (!c.tables("fluid.particle").empty())
     f.fail("y_low",
            "= \"lees_edwards\" with prescribed particles ([[fluid.particle]]) is not implemented "
-           "yet; coupled particles may use it while they stay clear of the faces");
+           "yet (a coupled run, lbfea run, moves its particles across the faces)");
   if ((an == "uniform_shear" || an == "shear_startup") &&
       f.reals("body_force") != std::vector<double>{0.0, 0.0, 0.0})
     f.fail("body_force", "must be zero for the analytic shear solutions");

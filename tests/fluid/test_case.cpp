@@ -58,8 +58,8 @@ TEST(FluidCase, PoiseuilleWithoutWallsIsAnError) {
 }
 
 // Guards the Lees-Edwards rules (paper 2.6): the shear faces are the y pair, with x and z
-// periodic, a shear rate, and (until particle images exist) no particles; each refusal names the
-// key to change.
+// periodic, a shear rate, and no prescribed particles (coupled particles cross the faces; the
+// fluid's own prescribed motions do not); each refusal names the key to change.
 TEST(FluidCase, LeesEdwardsMisuseNamesTheKey) {
   const std::string pair = "y_low = \"lees_edwards\"\ny_high = \"lees_edwards\"\n";
   const std::vector<std::pair<std::string, std::string>> cases = {
