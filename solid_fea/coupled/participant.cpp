@@ -211,7 +211,8 @@ ckpt::State SolidParticipant::state() const {
   contact_.save(s);
   loads_.save(s);
   s.value("solid.figures",
-          std::array<double, 4>{wait_s_, solve_s_, double(exchanges_), double(unconverged_)});
+          std::array<double, 5>{wait_s_, solve_s_, double(exchanges_), double(unconverged_),
+                                double(wrap_.crossings())});
   s.strings("solid.output.series", writer_.grids());
   return s;
 }
@@ -221,11 +222,12 @@ void SolidParticipant::restore_checkpoint(const ckpt::Saved& in) {
   diagnostics_.restore(in);
   contact_.restore(in);
   loads_.restore(in);
-  const auto f = in.value<std::array<double, 4>>("solid.figures");
+  const auto f = in.value<std::array<double, 5>>("solid.figures");
   wait_s_ = f[0];
   solve_s_ = f[1];
   exchanges_ = long(f[2]);
   unconverged_ = long(f[3]);
+  wrap_.resume(long(f[4]));
   writer_.resume(in.strings("solid.output.series"));
   step_ = start_step_ = long(in.step());
   ctx_.status.resume(step_);

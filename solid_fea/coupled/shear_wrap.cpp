@@ -8,7 +8,7 @@ ShearWrap::ShearWrap(const coupling::protocol::FlowScales& flow)
       nx_(flow.nx),
       ny_(flow.ny) {}
 
-long ShearWrap::apply(ParticleSystem& system, long t) const {
+long ShearWrap::apply(ParticleSystem& system, long t) {
   if (!active_) return 0;
   const double delta = coupling::protocol::lees_edwards_offset(velocity_, t, nx_);
   long moved = 0;

@@ -20,14 +20,15 @@ class ShearWrap {
   bool active() const { return active_; }
   /// After the step that reached lattice time t: moves every particle whose centre has left
   /// [0, ny) along y to the other side. Returns how many moved.
-  long apply(ParticleSystem& system, long t) const;
+  long apply(ParticleSystem& system, long t);
   long crossings() const { return crossings_; }  ///< moves so far
+  void resume(long crossings) { crossings_ = crossings; }  ///< from a checkpoint
 
  private:
   bool active_ = false;
   double velocity_ = 0.0;  ///< U
   long nx_ = 0, ny_ = 0;
-  mutable long crossings_ = 0;
+  long crossings_ = 0;
 };
 
 }  // namespace lbfea::solid

@@ -50,10 +50,12 @@ SCENES = [
     ("rigid_near_contact", "head_on_collision", ["run.steps=200"], 50),
     ("iterated_scheme", "capsule_shear", ['coupling.scheme="iterated"', "run.steps=80"], 20),
     # Lees-Edwards faces: their offset gammadot ny t is the solver's time, which the populations'
-    # checkpoint carries; the restarted images must be where the uninterrupted run has them.
+    # checkpoint carries; the restarted images must be where the uninterrupted run has them. The
+    # sphere straddles y_high (its image seen from the bottom layers, the faces' mass correction
+    # and its books in the checkpoint).
     ("lees_edwards", "sphere_stresslet_unbounded", ["run.steps=300", "fluid.nx=24", "fluid.ny=24",
                                                     "fluid.nz=24", "solid.type.radius=4.0",
-                                                    "solid.particle.position=[12.0,12.0,12.0]"], 75),
+                                                    "solid.particle.position=[12.0,23.0,12.0]"], 75),
 ]
 TIMING = ("seconds", "mlups", "wall", "wait")
 
