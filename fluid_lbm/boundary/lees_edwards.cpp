@@ -77,12 +77,39 @@ void LeesEdwardsFaces<T>::transform_sources(const T* f, const BodyForce<T>& F, i
       buffer_[plane(s, k, z) + std::size_t(x) + 1] = p[i] + dfeq;
     }
   }
+  if (mask_ != nullptr) fill_solid_sources(s, z);
   // The second copy and the wrap: row[j] = value at (j - 1) mod nx.
   const std::size_t nx = std::size_t(g_.nx), n = row_length();
   for (int k = 0; k < kCrossing; ++k) {
     double* row = buffer_.data() + plane(s, k, z);
     for (std::size_t j = nx + 1; j < n; ++j) row[j] = row[(j - 1) % nx + 1];
     row[0] = row[nx];
+  }
+}
+
+template <class T>
+void LeesEdwardsFaces<T>::fill_solid_sources(int s, int z) {
+  const int nx = g_.nx, y = side_[std::size_t(s)].source_y;
+  const std::uint8_t* m =
+      mask_->data() + std::size_t(nx) * (std::size_t(y) + std::size_t(g_.ny) * z);
+  int fluid = -1;  // a fluid node of the row, to start the periodic scan from
+  for (int x = 0; x < nx && fluid < 0; ++x)
+    if (m[x] == 0) fluid = x;
+  if (fluid < 0) return;  // no fluid in the row: nothing crosses to a fluid node from here
+  for (int k = 0; k < kCrossing; ++k) {
+    double* row = buffer_.data() + plane(s, k, z) + 1;  // row[x] holds x
+    // Runs of masked nodes between fluid nodes a (before) and b (after), periodic along x.
+    int a = fluid;
+    for (int step = 1; step <= nx; ++step) {
+      const int x = (fluid + step) % nx;
+      if (m[x] != 0) continue;
+      const int gap = (x - a + nx) % nx;  // b = x
+      for (int j = 1; j < gap; ++j) {
+        const double t = double(j) / double(gap);
+        row[(a + j) % nx] = (1.0 - t) * row[a] + t * row[x];
+      }
+      a = x;
+    }
   }
 }
 

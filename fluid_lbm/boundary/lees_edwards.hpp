@@ -79,6 +79,12 @@ class LeesEdwardsFaces {
   /// inside the parallel region after the sweep's barrier; collective.
   template <bool Odd>
   void apply(T* f, long t);
+  /// Nodes that are not fluid (inside a solid particle; FluidSolver::set_node_mask), or nullptr.
+  /// Their values in a source layer are not sent across: each is replaced by the linear
+  /// interpolation along the row between the nearest fluid nodes on either side, so that a fluid
+  /// node next to a solid through the face receives fluid populations (measured on a rigid sphere
+  /// centred on the face: docs/formulas.md, "Particle images"). Not owned.
+  void set_mask(const std::vector<std::uint8_t>* mask) { mask_ = mask; }
 
  private:
   static constexpr int kCrossing = 5;  ///< D3Q19 directions with c_y = +1 (or -1)
@@ -93,6 +99,8 @@ class LeesEdwardsFaces {
   void transform_sources(const T* f, const BodyForce<T>& F, int side, int z);
   template <bool Odd>
   void write_destinations(T* f, int side, int z, double delta);
+  /// Replaces the masked nodes' values in side's source row z (set_mask).
+  void fill_solid_sources(int side, int z);
 
   Grid g_;
   std::int64_t st_ = 0;
@@ -103,6 +111,7 @@ class LeesEdwardsFaces {
   /// unrolled twice with a wrap on both ends: row[j] holds x = (j - 1) mod nx for j in 0..2 nx + 3,
   /// so a stencil never needs a modulo.
   std::vector<double> buffer_;
+  const std::vector<std::uint8_t>* mask_ = nullptr;
   std::size_t row_length() const { return 2 * std::size_t(g_.nx) + 4; }
   std::size_t plane(int side, int k, int z) const {
     return ((std::size_t(side) * kCrossing + std::size_t(k)) * std::size_t(g_.nz) +

@@ -214,6 +214,7 @@ class LatticeSolver final : public FluidSolver {
     if (mask != nullptr && std::int64_t(mask->size()) != p_.grid.interior_nodes())
       throw std::invalid_argument("node mask: one entry per node expected");
     mask_ = mask;
+    if (shear_.active()) shear_.set_mask(mask);
   }
 
   void set_node_state(int x, int y, int z, const NodeState& s) override {

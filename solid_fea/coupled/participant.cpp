@@ -210,9 +210,8 @@ ckpt::State SolidParticipant::state() const {
   diagnostics_.save(s);
   contact_.save(s);
   loads_.save(s);
-  s.value("solid.figures",
-          std::array<double, 5>{wait_s_, solve_s_, double(exchanges_), double(unconverged_),
-                                double(wrap_.crossings())});
+  s.value("solid.figures", std::array<double, 5>{wait_s_, solve_s_, double(exchanges_),
+                                                 double(unconverged_), double(wrap_.crossings())});
   s.strings("solid.output.series", writer_.grids());
   return s;
 }

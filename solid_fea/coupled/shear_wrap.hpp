@@ -21,7 +21,7 @@ class ShearWrap {
   /// After the step that reached lattice time t: moves every particle whose centre has left
   /// [0, ny) along y to the other side. Returns how many moved.
   long apply(ParticleSystem& system, long t);
-  long crossings() const { return crossings_; }  ///< moves so far
+  long crossings() const { return crossings_; }            ///< moves so far
   void resume(long crossings) { crossings_ = crossings; }  ///< from a checkpoint
 
  private:

@@ -25,7 +25,8 @@ Bounds and where they come from (the case files state the measured figures):
   *_unbounded       (paper 2.6) the sphere's stresslet between Lees-Edwards faces nearer the dilute
                     limit than between walls; a capsule deforms as between walls equally far apart;
                     the capsule centred on a face (its image across) as in the mid-plane within 1 %,
-                    the rigid sphere within 3 % (measured 2.0 %: see docs/formulas.md).
+                    the rigid sphere within the spread of its mid-plane results at four lattice
+                    offsets, +- 0.005 (docs/formulas.md, "Particle images").
   pair_passing      (paper 2.5's near contact) two rigid spheres and, in pair_passing_capsules, two capsules
                     pass each other in wall-bounded shear: they pass, no overlap (smallest link-wise gap > 0;
                     an overlap stops the run), the half-turn symmetry of the trajectories within 0.05 R (the
@@ -160,17 +161,24 @@ with tempfile.TemporaryDirectory() as tmp:
               abs(mf["fluid"]["mass_bookkeeping_error"]) < 1e-12,
               f"mass put back {corr:.3e} (bound 1e-5), books off by "
               f"{mf['fluid']['mass_bookkeeping_error']:.1e}")
-    # A rigid sphere across the face: next to a solid through the face the interpolation's stencil
-    # reaches the solid's interior nodes, which are not fluid; measured S12 -2.0 % against the
-    # mid-plane. Bound 3 %, so that it is watched (the target is the capsule's 1 %).
+    # A rigid sphere across the face (D = 10): its S12 must lie within the spread the same sphere
+    # shows in the mid-plane at other offsets from the lattice (the image sits at the offset Delta,
+    # which moves): measured 0.9875 on the face, 0.9831 .. 1.0061 over the four mid-plane
+    # placements (the symmetric one is the highest). Bound: that range widened by 0.5 %.
     if u:
+        mids = [u["metrics"]["solid"]["normalised_stresslet"]]
+        for k, pos in enumerate(("[20.37,20.0,20.0]", "[20.5,20.5,20.0]", "[20.25,20.25,20.25]")):
+            r = run("sphere_stresslet_unbounded", os.path.join(tmp, f"stresslet_mid{k}"),
+                    "--set", f"solid.particle[0].position={pos}")
+            if r:
+                mids.append(r["metrics"]["solid"]["normalised_stresslet"])
         sf = run("sphere_stresslet_unbounded", os.path.join(tmp, "stresslet_on_face"),
                  "--set", "solid.particle[0].position=[20.0,40.0,20.0]")
-        if sf:
-            a, b = sf["metrics"]["solid"]["normalised_stresslet"], u["metrics"]["solid"]["normalised_stresslet"]
-            check("sphere_on_shear_face.S12", abs(a - b) < 0.03 * b,
-                  f"S12 / (5/6 pi mu D^3 E12) = {a:.4f} centred on the face, {b:.4f} in the mid-plane "
-                  "(within 3 %)")
+        if sf and len(mids) == 4:
+            a = sf["metrics"]["solid"]["normalised_stresslet"]
+            check("sphere_on_shear_face.S12", min(mids) - 0.005 <= a <= max(mids) + 0.005,
+                  f"S12 / (5/6 pi mu D^3 E12) = {a:.4f} centred on the face, {min(mids):.4f} .. "
+                  f"{max(mids):.4f} in the mid-plane at four lattice offsets (within that +- 0.005)")
     # The stresslet of a fluid-filled membrane (3.4): its link sum is the net traction of both
     # sides, so the velocity term carries -(mu - mu_in). Same fluid inside and out, the capsule
     # case's box (a = 6, walls 32 apart), 1000 steps:

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include <omp.h>
@@ -157,8 +158,8 @@ MembraneRun run_membrane(const FluidParams& p, std::array<double, 3> at, std::ar
 // y_high, and across it moving with the shear at its centre (its links change every step).
 //  * Uncorrected: the one in the middle keeps its mass to round-off; across the face the drift
 //    measured 2.0e-5 (at rest) and 6.7e-6 (moving) of the mass. Bound 1e-4: five times the worst
-//    measured, so that a fault in the links through the face (a solid's mask ignored there gave
-//    5e-2) fails while the interpolation's own error passes.
+//    measured, so that a defect several times the interpolation's own fails while that one
+//    passes.
 //  * Corrected every 100 steps, as a coupled run's checks do: off the books by round-off (1e-12
 //    relative over 9216 nodes), the corrections summing to the uncorrected drift within 10 % (the
 //    correction hardly changes the flow), and none at all for the sphere in the middle.
@@ -212,4 +213,39 @@ TEST(ShearImages, BitIdenticalForOneAndTwoThreadsWithASurfaceAcrossTheFace) {
   }
   omp_set_num_threads(saved);
   EXPECT_TRUE(state[0] == state[1]);
+}
+
+// A solid's interior nodes are not fluid: through a face they must not be sent across. A rigid
+// sphere across y_high, its interior nodes (the real sphere's in the top layers, its image's in
+// the bottom ones) set once to the rest state and once to absurd populations (density 5): after a
+// step every fluid node (mask 0) holds the same, to round-off, although the interpolation's
+// stencil of the bottom layer's nodes next to the image reaches the interior of the real sphere.
+// (Without the fill of LeesEdwardsFaces::set_mask they differed by 0.19.)
+TEST(ShearImages, ASolidsInteriorIsNotSentAcrossTheFace) {
+  const int nx = 24, ny = 24, nz = 16;
+  const FluidParams p = sheared_box(nx, ny, nz, 1e-3);
+  std::vector<double> rho[2];
+  std::vector<std::uint8_t> mask;
+  for (int run = 0; run < 2; ++run) {
+    auto solver = FluidSolver::create(p, Precision::Double);
+    solver->advance(37);  // Delta = 37 U = 0.888: the stencil straddles nodes
+    ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Solid}});
+    const MovingSphere sphere(5.0, {11.3, 23.4, 8.2}, {0.0, 0.0, 0.0});
+    boundary.update(*solver, {sphere.state()});
+    int in_bottom = 0;
+    for (std::int64_t k : boundary.enclosed(0)) {
+      const int x = int(k % nx), y = int((k / nx) % ny), z = int(k / (std::int64_t(nx) * ny));
+      in_bottom += y == 0 ? 1 : 0;
+      solver->set_node_state(x, y, z, NodeState{run == 0 ? 1.0 : 5.0, {0.0, 0.0, 0.0}});
+    }
+    EXPECT_GT(in_bottom, 10);  // the image's interior in the bottom layer, the real one's on top
+    solver->advance(1);
+    std::vector<double> u;
+    solver->macroscopic(rho[run], u);
+    mask = boundary.solid_mask();
+  }
+  double worst = 0.0;
+  for (std::size_t k = 0; k < mask.size(); ++k)
+    if (mask[k] == 0) worst = std::max(worst, std::abs(rho[1][k] - rho[0][k]));
+  EXPECT_LT(worst, 1e-14);
 }
