@@ -41,6 +41,42 @@ LeesEdwardsFaces<T>::LeesEdwardsFaces(const Grid& g, std::int64_t stride, double
       if (c[i][1] == cy) side.dir[std::size_t(k++)] = i;
   }
   buffer_.assign(2 * kCrossing * std::size_t(g.nz) * row_length(), 0.0);
+  barrier_.assign(2 * std::size_t(g.nz) * std::size_t(g.nx), 0);
+  row_barriers_.assign(2 * std::size_t(g.nz), 0);
+}
+
+template <class T>
+bool LeesEdwardsFaces<T>::nearer_on_my_side(int s, int x, int z, int zs, int n1, int n2,
+                                            double frac) const {
+  // True: take n1. With the inside flags, the one on the destination's side of the surface.
+  if (inside_ != nullptr) {
+    const auto at = [&](int xx, int y, int zz) {
+      return (*inside_)[std::size_t(xx) +
+                        std::size_t(g_.nx) * (std::size_t(y) + std::size_t(g_.ny) * zz)] != 0;
+    };
+    const bool mine = at(x, side_[std::size_t(s)].dest_y, z);
+    const bool a = at(n1, side_[std::size_t(s)].source_y, zs) == mine,
+               b = at(n2, side_[std::size_t(s)].source_y, zs) == mine;
+    if (a != b) return a;
+  }
+  return frac < 0.5;
+}
+
+template <class T>
+void LeesEdwardsFaces<T>::set_barriers(std::span<const std::array<int, 4>> links) {
+  for (std::size_t k : barriers_set_) barrier_[k] = 0;
+  barriers_set_.clear();
+  std::fill(row_barriers_.begin(), row_barriers_.end(), 0);
+  const int nx = g_.nx;
+  for (const auto& [x, y, z, dir] : links) {
+    const int s = y == side_[0].source_y ? 0 : 1;         // whose source layer
+    const int b = c[dir][0] > 0 ? x : (x - 1 + nx) % nx;  // between b and b + 1
+    const std::size_t k = barrier_at(s, z, b);
+    if (barrier_[k] != 0) continue;
+    barrier_[k] = 1;
+    barriers_set_.push_back(k);
+    ++row_barriers_[std::size_t(s) * std::size_t(g_.nz) + std::size_t(z)];
+  }
 }
 
 template <class T>
@@ -125,13 +161,24 @@ void LeesEdwardsFaces<T>::write_destinations(T* f, int s, int z, double delta) {
     // x_s = x - c_x + sign Delta = x + shift; shift split into a whole part and a fraction.
     const double shift = side.shift_sign * delta - double(c[i][0]);
     const double whole = std::floor(shift);
-    const std::array<double, 4> w = interpolation_weights(shift - whole, cubic_);
+    const double frac = shift - whole;
+    const std::array<double, 4> w = interpolation_weights(frac, cubic_);
     const int m0 = ((int(whole) % nx) + nx) % nx;
+    const bool barriers = row_barriers_[std::size_t(s) * std::size_t(nz) + std::size_t(zs)] > 0;
+    const std::uint8_t* wall = barrier_.data() + barrier_at(s, zs, 0);
     for (int x = 0; x < nx; ++x) {
       // The stencil m - 1 .. m + 2 around m = x + m0: row[x + m0 + q] holds (x + m0 + q - 1) mod
       // nx.
       const double* r = row + x + m0;
-      const double v = w[0] * r[0] + w[1] * r[1] + w[2] * r[2] + w[3] * r[3];
+      double v = w[0] * r[0] + w[1] * r[1] + w[2] * r[2] + w[3] * r[3];
+      if (barriers) {
+        // A surface between stencil nodes (set_barriers): not across it.
+        const int n0 = (x + m0 - 1 + nx) % nx, n1 = (n0 + 1) % nx, n2 = (n1 + 1) % nx;
+        if (wall[n1] != 0)
+          v = nearer_on_my_side(s, x, z, zs, n1, n2, frac) ? r[1] : r[2];
+        else if (wall[n0] != 0 || wall[n2] != 0)
+          v = (1.0 - frac) * r[1] + frac * r[2];
+      }
       const std::int64_t d = g_.index(x, side.dest_y, z);
       // Even: the odd half gathers direction i at d from slot opposite(i) of d - c_i (a ghost);
       // odd: the next even half reads slot i of d.

@@ -43,6 +43,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "fluid_lbm/boundary/faces.hpp"
@@ -85,6 +86,18 @@ class LeesEdwardsFaces {
   /// node next to a solid through the face receives fluid populations (measured on a rigid sphere
   /// centred on the face: docs/formulas.md, "Particle images"). Not owned.
   void set_mask(const std::vector<std::uint8_t>* mask) { mask_ = mask; }
+  /// Surfaces across a face: the moving links along +-x in the two face layers, as (x, y, z, dir)
+  /// (FluidSolver::set_moving_link_parts, every time they are installed). Such a link says a
+  /// surface passes between two neighbours of a source row; the stencil of a destination does not
+  /// reach across it: it falls back to linear interpolation between the two nodes around the
+  /// source point, or to the nearer of them when the surface passes between those two (first
+  /// order there, the interpolation's mass kept by the coupled fluid's correction). Rows without
+  /// such a link are interpolated as before. Replaces the last set.
+  void set_barriers(std::span<const std::array<int, 4>> links);
+  /// Nodes inside a membrane (one byte per node, non-zero inside), or nullptr: where the surface
+  /// passes between the two nodes around a source point, the one on the destination's side is
+  /// taken (rather than the nearer). Not owned.
+  void set_inside(const std::vector<std::uint8_t>* inside) { inside_ = inside; }
 
  private:
   static constexpr int kCrossing = 5;  ///< D3Q19 directions with c_y = +1 (or -1)
@@ -101,6 +114,9 @@ class LeesEdwardsFaces {
   void write_destinations(T* f, int side, int z, double delta);
   /// Replaces the masked nodes' values in side's source row z (set_mask).
   void fill_solid_sources(int side, int z);
+  /// A surface passes between source nodes n1 and n2 around destination x's source point: take
+  /// n1 (true) or n2 (set_inside).
+  bool nearer_on_my_side(int side, int x, int z, int zs, int n1, int n2, double frac) const;
 
   Grid g_;
   std::int64_t st_ = 0;
@@ -112,6 +128,16 @@ class LeesEdwardsFaces {
   /// so a stencil never needs a modulo.
   std::vector<double> buffer_;
   const std::vector<std::uint8_t>* mask_ = nullptr;
+  const std::vector<std::uint8_t>* inside_ = nullptr;
+  /// Per side's source layer, row z, node x: a surface between x and x + 1 (set_barriers); per
+  /// row, how many; the entries set, to clear them next time.
+  std::vector<std::uint8_t> barrier_;
+  std::vector<int> row_barriers_;
+  std::vector<std::size_t> barriers_set_;
+  std::size_t barrier_at(int side, int z, int x) const {
+    return (std::size_t(side) * std::size_t(g_.nz) + std::size_t(z)) * std::size_t(g_.nx) +
+           std::size_t(x);
+  }
   std::size_t row_length() const { return 2 * std::size_t(g_.nx) + 4; }
   std::size_t plane(int side, int k, int z) const {
     return ((std::size_t(side) * kCrossing + std::size_t(k)) * std::size_t(g_.nz) +

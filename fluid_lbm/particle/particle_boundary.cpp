@@ -79,6 +79,10 @@ ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<Particl
   }
   mask_.assign(std::size_t(g.interior_nodes()), 0);
   scratch_.assign(mask_.size(), 0);
+  const bool membranes = std::any_of(specs_.begin(), specs_.end(), [](const ParticleSpec& s) {
+    return s.kind == ParticleKind::Membrane;
+  });
+  if (lattice_.sheared[1] && membranes) inside_.assign(mask_.size(), 0);
   for (const auto& s : specs_) {
     any_solid_ = any_solid_ || s.kind == ParticleKind::Solid;
     if (s.kind == ParticleKind::Membrane && s.interior_tau != 0.0 && !(s.interior_tau > 0.5))
@@ -161,6 +165,10 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     } else {
       update_interior_tau(solver, p, first);
       if (!first) u.switched += std::int64_t(st.added.size() + st.gone.size());
+      if (!inside_.empty()) {
+        for (std::int64_t k : st.gone) inside_[std::size_t(k)] = 0;
+        for (std::int64_t k : st.added) inside_[std::size_t(k)] = 1;
+      }
     }
     std::swap(st.inside, st.enclosed);
   }
@@ -219,6 +227,7 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   u.links = std::int64_t(offset);
   solver.set_moving_link_parts(parts);
   solver.set_node_mask(any_solid_ ? &mask_ : nullptr);
+  if (!inside_.empty()) solver.set_membrane_inside(&inside_);
   initialised_ = true;
   return u;
 }
@@ -753,6 +762,12 @@ void ParticleBoundary::restore(const coupling::checkpoint::Saved& in) {
   link_mass_rate_ = b.link_rate;
   mass_links_ = b.links;
   initialised_ = b.initialised != 0.0;
+  if (!inside_.empty()) {  // the membranes' insides, from the restored lists
+    std::fill(inside_.begin(), inside_.end(), 0);
+    for (std::size_t p = 0; p < state_.size(); ++p)
+      if (specs_[p].kind == ParticleKind::Membrane)
+        for (std::int64_t k : state_[p].inside) inside_[std::size_t(k)] = 1;
+  }
   mass_corrected_ = b.corrected;
   crossed_face_ = b.crossed != 0.0;
 }

@@ -218,6 +218,9 @@ class ParticleBoundary {
   std::vector<ParticleSpec> specs_;
   std::vector<State> state_;
   std::vector<std::uint8_t> mask_, scratch_;
+  /// Between Lees-Edwards faces with membranes: the nodes inside one (for the faces'
+  /// interpolation next to a surface, FluidSolver::set_membrane_inside); else empty.
+  std::vector<std::uint8_t> inside_;
   std::vector<std::uint64_t> dirs_;  ///< per node: update stamp (high half), link directions (low)
   std::uint32_t generation_ = 0;
   bool initialised_ = false;

@@ -191,20 +191,34 @@ class LatticeSolver final : public FluidSolver {
                         std::uint32_t(std::int64_t(o) * st + n)};
       moving_add_[k] = T(-6.0 * weight(i) * cu);
     };
+    const bool sheared = shear_.active();
+    barrier_parts_.resize(parts.size());
 #pragma omp parallel for schedule(dynamic) if (first.back() >= 4096)
     for (std::size_t p = 0; p < parts.size(); ++p) {
       // A particle's links come sorted by node: the storage index is found once per node.
       std::int64_t node = -1, n = 0;
+      int x = 0, y = 0, z = 0;
+      barrier_parts_[p].clear();
       for (std::size_t j = 0; j < parts[p].size(); ++j) {
         const MovingLink& l = parts[p][j];
         if (l.node != node) {
           node = l.node;
-          const int x = int(node % g.nx), y = int((node / g.nx) % g.ny),
-                    z = int(node / (std::int64_t(g.nx) * g.ny));
+          x = int(node % g.nx);
+          y = int((node / g.nx) % g.ny);
+          z = int(node / (std::int64_t(g.nx) * g.ny));
           n = g.index(x, y, z);
         }
         install(l, first[p] + j, n);
+        // Lees-Edwards faces: a link along +-x in a face layer is a surface across a source row.
+        if (sheared && (y == 0 || y == g.ny - 1) && c[l.dir][1] == 0 && c[l.dir][2] == 0)
+          barrier_parts_[p].push_back({x, y, z, l.dir});
       }
+    }
+    if (sheared) {
+      barriers_.clear();
+      for (const auto& part : barrier_parts_)
+        barriers_.insert(barriers_.end(), part.begin(), part.end());
+      shear_.set_barriers(barriers_);
     }
   }
   const std::vector<double>& link_momentum() const override {
@@ -228,6 +242,10 @@ class LatticeSolver final : public FluidSolver {
       for (int i = 0; i < Q; ++i) pop_[i][node] = T(v[i]);
     else
       for (int i = 0; i < Q; ++i) pop_[opposite(i)][node - p_.grid.offset(i)] = T(v[i]);
+  }
+
+  void set_membrane_inside(const std::vector<std::uint8_t>* inside) override {
+    if (shear_.active()) shear_.set_inside(inside);
   }
 
   void add_density(double delta) override {
@@ -431,6 +449,9 @@ class LatticeSolver final : public FluidSolver {
   std::vector<T> moving_add_;
   std::vector<T> moving_value_;
   std::vector<double> moving_momentum_;
+  std::vector<std::vector<std::array<int, 4>>>
+      barrier_parts_;  ///< per part: links along +-x in a face layer
+  std::vector<std::array<int, 4>> barriers_;
   const std::vector<std::uint8_t>* mask_ = nullptr;
   long t_ = 0;
 };

@@ -121,6 +121,10 @@ class FluidSolver {
   /// Nodes excluded from diagnose() (one byte per interior node, x fastest; non-zero = excluded),
   /// or nullptr for none. Not owned: the caller keeps it alive and current.
   virtual void set_node_mask(const std::vector<std::uint8_t>* mask) = 0;
+  /// Nodes inside a membrane (one byte per interior node, non-zero inside), or nullptr: the
+  /// Lees-Edwards faces' interpolation next to a surface through a face keeps to the destination's
+  /// side (boundary/lees_edwards.hpp); ignored without those faces. Not owned.
+  virtual void set_membrane_inside(const std::vector<std::uint8_t>* inside) = 0;
   /// Sets the populations arriving at node (x, y, z) at the current time to the equilibrium of s
   /// (the refill of a node a particle uncovers); s.u is the macroscopic (force-corrected) velocity.
   virtual void set_node_state(int x, int y, int z, const NodeState& s) = 0;

@@ -141,9 +141,9 @@ with tempfile.TemporaryDirectory() as tmp:
               f"D = {du:.5f} unbounded, {dw:.5f} between walls 64 apart (within 1 %)")
     # Particle images across the Lees-Edwards faces (paper 2.6): the same capsule started on the
     # face (y = 64, moved at once to y = 0, then across and back as it wobbles) deforms as the one
-    # in the mid-plane: measured D 0.09659 against 0.09718 (-0.6 %), S12 -0.7 %; bound 1 % (the
+    # in the mid-plane: measured D 0.09767 against 0.09718 (+0.5 %), S12 +0.6 %; bound 1 % (the
     # issue's, for the capsule between walls). The faces' mass drift is put back and reported
-    # (measured 2.75e-6 of the mass over the run; bound 1e-5), the books then exact.
+    # (measured 3e-7 of the mass over the run; bound 1e-5), the books then exact.
     cf = run("capsule_shear_unbounded", os.path.join(tmp, "capsule_on_face"),
              "--set", "solid.particle[0].position=[16.0,64.0,16.0]")
     if cu and cf:

@@ -249,3 +249,47 @@ TEST(ShearImages, ASolidsInteriorIsNotSentAcrossTheFace) {
     if (mask[k] == 0) worst = std::max(worst, std::abs(rho[1][k] - rho[0][k]));
   EXPECT_LT(worst, 1e-14);
 }
+
+// A membrane across y_high: the faces' interpolation does not carry its inside out where the
+// surface passes between the stencil's nodes (LeesEdwardsFaces::set_barriers, set_inside). The
+// inside is set once to the rest state and once to density 5; after a step no node outside the
+// membrane may differ (to round-off). Measured: 116 outside nodes of the face layers differed (by
+// up to 0.19) with the plain stencil, 6 when the fallback took the nearer node instead of the one
+// on the destination's side, 0 now.
+TEST(ShearImages, AMembranesInsideIsNotInterpolatedOutThroughTheFace) {
+  const int nx = 24, ny = 24, nz = 16;
+  const FluidParams p = sheared_box(nx, ny, nz, 1e-3);
+  std::vector<double> rho[2];
+  std::vector<std::uint8_t> inside(std::size_t(nx) * ny * nz, 0);
+  for (int run = 0; run < 2; ++run) {
+    auto solver = FluidSolver::create(p, Precision::Double);
+    solver->advance(37);
+    ParticleBoundary boundary(solver->params(), {ParticleSpec{ParticleKind::Membrane}});
+    const MovingSphere sphere(5.0, {11.3, 23.4, 8.2}, {0.0, 0.0, 0.0});
+    boundary.update(*solver, {sphere.state()});
+    for (std::int64_t k : boundary.enclosed(0)) {
+      inside[std::size_t(k)] = 1;
+      const int x = int(k % nx), y = int((k / nx) % ny), z = int(k / (std::int64_t(nx) * ny));
+      solver->set_node_state(x, y, z, NodeState{run == 0 ? 1.0 : 5.0, {0.0, 0.0, 0.0}});
+    }
+    solver->advance(1);
+    std::vector<double> u;
+    solver->macroscopic(rho[run], u);
+  }
+  int differ = 0, face = 0;
+  double worst = 0.0;
+  for (std::size_t k = 0; k < inside.size(); ++k) {
+    if (inside[k] != 0) continue;
+    const double d = std::abs(rho[1][k] - rho[0][k]);
+    if (d > 1e-14) {
+      ++differ;
+      const int y = int((k / nx) % ny);
+      face += (y == 0 || y == ny - 1) ? 1 : 0;
+    }
+    worst = std::max(worst, d);
+  }
+  std::printf("outside nodes that differ: %d (%d in the face layers), worst %.3e\n", differ, face,
+              worst);
+  EXPECT_EQ(differ, 0);
+  EXPECT_LT(worst, 1e-14);
+}
