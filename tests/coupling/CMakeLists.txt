@@ -57,6 +57,9 @@ if(TARGET lbfea-fluid AND TARGET lbfea-solid)
   # The paper's single-particle checks and standalone replay (paper_cases.py).
   lbfea_add_script_test(coupling.paper_cases 600
                         ${CMAKE_CURRENT_SOURCE_DIR}/paper_cases.py ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  # Issue 15's small suspension: 8 red cells at 30 % across Lees-Edwards faces (suspension_check.py).
+  lbfea_add_script_test(coupling.suspension_check 600
+                        ${CMAKE_CURRENT_SOURCE_DIR}/suspension_check.py ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
   # The 1D coupling experiment of paper 2.7: measured stability against the linearised step map's
   # spectral radius (scripts/stability-map, coarse maps).
   lbfea_add_script_test(coupling.stability_map 600
