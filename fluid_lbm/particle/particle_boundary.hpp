@@ -25,7 +25,10 @@
 // r + q c_i, at t + 1/2.
 //
 // Coordinates: the solver's frame, node (i, j, k) at (i + 1/2, j + 1/2, k + 1/2), box faces at
-// 0 and n, lattice units. Surfaces may straddle periodic faces (unwrapped coordinates).
+// 0 and n, lattice units. Surfaces may straddle periodic faces (unwrapped coordinates) and
+// Lees-Edwards faces (seen with their images beyond the other face, shear_images.hpp; a link
+// through such a face keeps its start, and its moving-wall term is not booked as mass, see
+// correct_shear_face_mass).
 // Two particles: a lattice link (node, direction) belongs to at most one surface and a node to at
 // most one inside (nor passes from one inside to the other in one update). Without the near-contact
 // model two surfaces closer than a lattice spacing along a lattice line through a fluid node (the

@@ -15,14 +15,15 @@ Bounds and where they come from:
                        from a longer run; the case is not stable beyond about 2000 steps yet
                        (docs/validation/suspension_small.md), so no such band can be stated.
   threads              1 and 2 threads in both solvers give the same particles.csv, byte for byte
-                       (300 steps: the cells meet and cross the faces within them).
-  replay               each solver alone against the recording of a 300-step coupled run reproduces
+                       (200 steps: the cells are in near contact and across the faces from the start).
+  replay               each solver alone against the recording of a 200-step coupled run reproduces
                        every message bit for bit.
 """
 import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -86,25 +87,32 @@ with tempfile.TemporaryDirectory() as tmp:
     text = {}
     for n in (1, 2):
         out = os.path.join(tmp, f"threads{n}")
-        if run(out, "--steps", "300", "--set", f"fluid.threads={n}", "--set", f"solid.threads={n}"):
+        if run(out, "--steps", "200", "--set", f"fluid.threads={n}", "--set", f"solid.threads={n}"):
             with open(os.path.join(out, "solid", "particles.csv")) as f:
                 text[n] = f.read()
     check("suspension.threads", len(text) == 2 and text[1] == text[2],
-          "particles.csv identical on 1 and 2 threads (300 steps)")
+          "particles.csv identical on 1 and 2 threads (200 steps)")
 
     # Standalone replay of each solver against the recording.
     rec = os.path.join(tmp, "rec")
-    if run(rec, "--record", "--steps", "300"):
+    if run(rec, "--record", "--steps", "200"):
         for side in ("solid", "fluid"):
             out = os.path.join(tmp, "replay_" + side)
             exe = os.path.join(build, "bin", "lbfea-" + side)
-            p = subprocess.run([exe, case, "--steps", "300", "--quiet", "--replay",
+            p = subprocess.run([exe, case, "--steps", "200", "--quiet", "--replay",
                                 os.path.join(rec, "coupling.h5"), "--out", out],
                                capture_output=True, text=True, timeout=600)
             log_file = os.path.join(out, "run.log")
             log = open(log_file).read() if os.path.exists(log_file) else ""
             check("suspension.replay." + side, p.returncode == 0 and "all identical" in log,
                   f"exit {p.returncode}; " + next((l for l in log.splitlines() if "replay:" in l), "no replay line"))
+
+# tests/foundation/all_cases.sh leaves the case to this script: it must have run here as shipped.
+with open(os.path.join(src, "tests", "foundation", "all_cases.sh")) as f:
+    listed = re.search(r"checked_by_suspension=\(([^)]*)\)", f.read())
+check("all_cases.checked_by_suspension_ran_here",
+      bool(listed) and listed.group(1).split() == ["rbc_suspension_small"] and s is not None,
+      "all_cases.sh leaves rbc_suspension_small to this script, which ran it as shipped")
 
 if failures:
     print("\n".join(["", "FAILED:"] + failures))

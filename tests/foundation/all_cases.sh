@@ -2,12 +2,14 @@
 # Every case file in cases/ runs as shipped and writes summary.json with status "ok" (the brief's
 # rule for cases/). Each case must start with a comment saying what it checks.
 # The cases in checked_elsewhere are run as shipped, and their stated figures checked, by
-# tests/coupling/paper_cases.py (which fails if it no longer runs one of them as shipped): running
-# them here too would only repeat about two minutes of CI. They still get the comment check.
+# tests/coupling/paper_cases.py, and those in checked_by_suspension by suspension_check.py (each
+# fails if it no longer runs its cases as shipped): running them here too would only repeat about
+# three minutes of CI. They still get the comment check.
 set -u
 checked_elsewhere=(capsule_shear inflated_sphere sphere_stresslet sphere_stresslet_unbounded
                    capsule_shear_unbounded stability_plate pair_passing pair_passing_capsules
                    settling_sphere)
+checked_by_suspension=(rbc_suspension_small)
 src=${1:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
 bin=${2:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
 out=$(mktemp -d)
@@ -21,6 +23,9 @@ for c in "$src"/cases/*.toml; do
   fi
   if [[ " ${checked_elsewhere[*]} " == *" $name "* ]]; then
     printf 'ok   %-28s (run as shipped by tests/coupling/paper_cases.py)\n' "$name"; continue
+  fi
+  if [[ " ${checked_by_suspension[*]} " == *" $name "* ]]; then
+    printf 'ok   %-28s (run as shipped by tests/coupling/suspension_check.py)\n' "$name"; continue
   fi
   start=$(date +%s%N)
   "$bin/bin/lbfea" run "$c" --quiet --out "$out/$name" >"$out/$name.log" 2>&1
