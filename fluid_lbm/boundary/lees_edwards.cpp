@@ -128,10 +128,15 @@ void LeesEdwardsFaces<T>::fill_solid_sources(int s, int z) {
   const int nx = g_.nx, y = side_[std::size_t(s)].source_y;
   const std::uint8_t* m =
       mask_->data() + std::size_t(nx) * (std::size_t(y) + std::size_t(g_.ny) * z);
-  int fluid = -1;  // a fluid node of the row, to start the periodic scan from
-  for (int x = 0; x < nx && fluid < 0; ++x)
-    if (m[x] == 0) fluid = x;
-  if (fluid < 0) return;  // no fluid in the row: nothing crosses to a fluid node from here
+  // One pass over the row's mask: most rows hold no solid node and cost nothing more.
+  int fluid = -1, masked = 0;  // a fluid node of the row, to start the periodic scan from
+  for (int x = 0; x < nx; ++x) {
+    if (m[x] != 0)
+      ++masked;
+    else if (fluid < 0)
+      fluid = x;
+  }
+  if (masked == 0 || fluid < 0) return;  // no solid here, or no fluid to send from
   for (int k = 0; k < kCrossing; ++k) {
     double* row = buffer_.data() + plane(s, k, z) + 1;  // row[x] holds x
     // Runs of masked nodes between fluid nodes a (before) and b (after), periodic along x.

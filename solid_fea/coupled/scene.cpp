@@ -165,23 +165,22 @@ std::pair<std::string, std::string> misplacement(const Eigen::Matrix3Xd& nodes, 
       }
       // Walls at 0 and n (halfway bounce-back, node i at i + 1/2): a surface needs more than one
       // spacing of fluid before the wall (its links must end on fluid nodes).
-      const char* walls = "walls";
       if (!wraps && (x[a] + lo[a] < 1.0 || x[a] + hi[a] > double(n[a]) - 1.0)) {
         const double from = 1.0 - lo[a], to = double(n[a]) - 1.0 - hi[a];
         if (from > to)
           std::snprintf(
               buf, sizeof buf,
-              "puts a particle of half-extent %g along %s between the %s at 0 and %ld: it is "
+              "puts a particle of half-extent %g along %s between the walls at 0 and %ld: it is "
               "larger than the channel (its extent and a lattice spacing on each side need %g); "
               "use a smaller particle, turn it (rotation) or widen the box",
-              r, axis[a], walls, n[a], 2.0 * r + 2.0);
+              r, axis[a], n[a], 2.0 * r + 2.0);
         else
           std::snprintf(
               buf, sizeof buf,
               "puts a particle of half-extent %g along %s at %s = %g, within one lattice spacing "
-              "of (or through) the %s at 0 and %ld; a particle must fit between them with a "
+              "of (or through) the walls at 0 and %ld; a particle must fit between them with a "
               "spacing to spare: %s between %g and %g",
-              r, axis[a], axis[a], x[a], walls, n[a], axis[a], from, to);
+              r, axis[a], axis[a], x[a], n[a], axis[a], from, to);
         return {"position", buf};
       }
     }

@@ -42,6 +42,8 @@ import subprocess
 import sys
 import tempfile
 
+from case_runs import run_case
+
 src, build = sys.argv[1], sys.argv[2]
 lbfea = os.path.join(build, "bin", "lbfea")
 failures = []
@@ -49,17 +51,8 @@ as_shipped = set()  # cases run here exactly as shipped (no --steps, no --set)
 
 
 def run(case, out, *extra):
-    cmd = [lbfea, "run", os.path.join(src, "cases", case + ".toml"), "--quiet", "--out", out, *extra]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    try:
-        with open(os.path.join(out, "summary.json")) as f:
-            s = json.load(f)
-    except (OSError, ValueError):
-        s = {"status": "no summary.json"}
-    if p.returncode != 0 or s.get("status") != "ok":
-        failures.append(f"{case}: exit {p.returncode}, status {s.get('status')}\n{p.stderr[-2000:]}")
-        return None
-    if not extra:
+    s = run_case(lbfea, os.path.join(src, "cases", case + ".toml"), out, extra, failures, case)
+    if s is not None and not extra:
         as_shipped.add(case)
     return s
 

@@ -20,13 +20,14 @@ Bounds and where they come from:
                        every message bit for bit.
 """
 import csv
-import json
 import math
 import os
 import re
 import subprocess
 import sys
 import tempfile
+
+from case_runs import run_case
 
 src, build = sys.argv[1], sys.argv[2]
 case = os.path.join(src, "cases", "rbc_suspension_small.toml")
@@ -39,18 +40,8 @@ def check(name, ok, text):
 
 
 def run(out, *extra):
-    cmd = [os.path.join(build, "bin", "lbfea"), "run", case, "--quiet", "--out", out, *extra]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
-    try:
-        with open(os.path.join(out, "summary.json")) as f:
-            s = json.load(f)
-    except (OSError, ValueError):
-        s = {"status": "no summary.json"}
-    if p.returncode != 0 or s.get("status") != "ok":
-        failures.append(f"run {' '.join(extra)}: exit {p.returncode}, status {s.get('status')}\n"
-                        f"{p.stderr[-2000:]}")
-        return None
-    return s
+    return run_case(os.path.join(build, "bin", "lbfea"), case, out, extra, failures,
+                    "run " + " ".join(extra), timeout=900)
 
 
 def worst_volume_change(folder):
