@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
+
 namespace lbfea::solid {
 
 GrowthSettings read_growth_settings(const coupling::CaseTable& s, long rows) {
@@ -44,21 +46,24 @@ double energy_oscillation(const EnergySeries& s, long from, long to) {
       t.push_back(s.step[i] - double(from));
       e.push_back(s.energy[i]);
     }
-  const double n = double(t.size());
   if (t.size() < 4) return -1.0;
-  double st = 0, se = 0, stt = 0, ste = 0;
+  // Least-squares parabola in the window's centred, scaled time (well conditioned for any window).
+  const double mid = 0.5 * (t.front() + t.back()),
+               half = std::max(0.5 * (t.back() - t.front()), 1.0);
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < t.size(); ++i) {
-    st += t[i];
-    se += e[i];
-    stt += t[i] * t[i];
-    ste += t[i] * e[i];
+    const double x = (t[i] - mid) / half;
+    const Eigen::Vector3d phi(1.0, x, x * x);
+    A += phi * phi.transpose();
+    b += phi * e[i];
   }
-  const double den = n * stt - st * st;
-  const double slope = den > 0 ? (n * ste - st * se) / den : 0.0;
-  const double icpt = (se - slope * st) / n;
+  const Eigen::Vector3d c = A.ldlt().solve(b);
   double amp = 0.0;
-  for (std::size_t i = 0; i < t.size(); ++i)
-    amp = std::max(amp, std::abs(e[i] - icpt - slope * t[i]));
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const double x = (t[i] - mid) / half;
+    amp = std::max(amp, std::abs(e[i] - (c[0] + c[1] * x + c[2] * x * x)));
+  }
   return amp;
 }
 

@@ -6,7 +6,11 @@
 // Per particle and per window of solid.growth_window steps (windows end at multiples of it, so a
 // restarted run sees the same windows), the amplitude of the deformation energy's oscillation:
 // the largest deviation of the particle's strain energy (particles.csv) from its least-squares
-// line over the window (a steady approach to a deformed state is a trend, not an oscillation).
+// parabola over the window (a steady approach to a deformed state, or the smooth rise and fall of
+// two particles passing each other, is a trend, not an oscillation). A line was used first: the
+// curvature of a pair's release after passing then read as an oscillation growing x1.5-1.6 per
+// window, and the capsule pair between Lees-Edwards faces stopped at step 4750 as it separated
+// (the parabola's residual stays at 4-8e-5 there, flat).
 // When that amplitude grows by more than solid.growth_factor from each window to the next for
 // solid.growth_windows windows in a row, and exceeds 1e-3 of the window's mean energy (a stable
 // capsule in shear wobbles at up to 7e-4 of it as it tank-treads), the run stops with exit 3
