@@ -30,7 +30,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 CASES = REPO / "cases"
-CASE_NAMES = ("capsule_shear", "inflated_sphere", "settling_sphere", "sphere_stresslet")
+CASE_NAMES = ("capsule_shear", "inflated_sphere", "settling_sphere", "sphere_stresslet",
+              "cubic_array_viscosity")
 
 TAU = 1.0                    # every study runs at the case files' tau = 1
 NU = (TAU - 0.5) / 3.0       # lattice kinematic viscosity (docs/formulas.md, Conventions)
@@ -209,6 +210,35 @@ def inflation_point(box, l_fea, studies=(), r=10.0):
     return Point("inflated_sphere", name, params, sets, studies)
 
 
+def cubic_point(phi, cell=20, studies=(), offset=0.0, contact=None, re_p=0.11):
+    """The held simple-cubic array (Fig. 11): 2 x 2 x 2 sub-cells of side `cell` between held
+    Lees-Edwards faces, one rigid sphere of radius a = cell (3 phi / 4 pi)^(1/3) at each sub-cell's
+    centre, all centres moved by `offset` (the sub-lattice position). The near-contact model is on
+    where the gap cell - 2 a falls below 1.2 spacings (phi >= 0.45 at cell 20), as the paper's 47 %
+    point needs (gap 0.7); `contact` forces it. The shear rate keeps gammadot a^2 / nu at re_p
+    (the case file's 0.11 at phi = 0.3; the largest speed, gammadot L / 2, stays below 0.006).
+    Steps: the disturbance is steady to 1e-9 in mu_r by 0.1 cell^2 / nu (measured at cell 20), so
+    max(1000, 0.5 cell^2 / nu) with the last third averaged."""
+    a = cell * (3.0 * phi / (4.0 * math.pi)) ** (1.0 / 3.0)
+    box = 2 * cell
+    gdot = re_p * NU / (a * a)
+    steps = round_steps(max(1000.0, 0.5 * cell * cell / NU))
+    if contact is None:
+        contact = cell - 2.0 * a < 1.2
+    params = {"phi": phi, "cell": cell, "a": a, "gap": cell - 2.0 * a, "offset": offset, "contact": contact,
+              "box": "%dx%dx%d" % (box, box, box), "shear_rate": gdot, "Re_p": re_p, "steps": steps}
+    sets = {"run.steps": steps, "output.interval": 0, "fluid.tau": TAU, "fluid.nx": box, "fluid.ny": box,
+            "fluid.nz": box, "fluid.shear_rate": gdot, "solid.average_steps": steps // 3,
+            "solid.type.radius": a, "contact.enabled": bool(contact)}
+    centres = [[cell * (0.5 + i) + offset, cell * (0.5 + j) + offset, cell * (0.5 + k) + offset]
+               for k in (0, 1) for j in (0, 1) for i in (0, 1)]
+    for n, c in enumerate(centres):
+        sets["solid.particle[%d].position" % n] = c
+    name = "phi%s_cell%d" % (fmt(phi), cell) + ("_off%s" % fmt(offset) if offset else "") + \
+        ("_contact" if contact else "")
+    return Point("cubic_array_viscosity", name, params, sets, studies)
+
+
 def study_points(cases, quick=False, full=False):
     """The ordered study points of the chosen cases (see scripts/validate --help for what each is)."""
     pts = {}
@@ -259,6 +289,19 @@ def study_points(cases, quick=False, full=False):
             for d in (10, 16):
                 for ld in (2, 3, 4, 6):
                     add_point(pts, stresslet_point(d, ld, studies=["L_over_D"], unbounded=True))
+    if "cubic_array_viscosity" in cases:
+        if quick:
+            for phi in (0.1, 0.3):
+                add_point(pts, cubic_point(phi, cell=12, studies=["phi"]))
+        else:
+            for phi in (0.05, 0.1, 0.2, 0.3, 0.4, 0.45, 0.47):
+                add_point(pts, cubic_point(phi, studies=["phi"]))
+            add_point(pts, cubic_point(0.47, contact=False, studies=["contact"]))
+            for cell in (12, 20, 30):
+                add_point(pts, cubic_point(0.3, cell=cell, studies=["resolution"]))
+                add_point(pts, cubic_point(0.45, cell=cell, studies=["resolution"]))
+            for off in (0.25, 0.5):
+                add_point(pts, cubic_point(0.3, offset=off, studies=["offset"]))
     if "inflated_sphere" in cases:
         box = 32 if quick else (100 if full else 64)
         for lf in ((2.0, 3.0) if quick else (1.5, 2.0, 3.0)):
@@ -402,6 +445,19 @@ def make_record(p, run_dir):
         ex["membrane_pressure_jump"] = fl["membrane_pressure_jump"][0]
     if "mean_velocity" in fl:
         ex["fluid_mean_velocity_z"] = fl["mean_velocity"][2]
+    for k in ("beta_standard_error", "volume_fraction", "volume_fraction_mesh", "dilute_limit",
+              "max_force_over_stokes_drag", "max_net_force_over_stokes_drag", "max_torque_over_rotlet", "max_velocity_error_over_gammadot_a",
+              "max_spin_error_over_half_shear", "reference_uncertainty"):
+        if k in m:
+            ex[k] = m[k]
+    if p.case == "cubic_array_viscosity":
+        try:
+            b = np.genfromtxt(run_dir / "bulk_stress.csv", delimiter=",", names=True)
+            ex["window_drift"] = window_drift(b["step"], b["mu_r"], m.get("average_window"))
+            ex["window_spread"] = window_spread(b["step"], b["mu_r"], m.get("average_window"))
+        except (OSError, ValueError, KeyError, IndexError):
+            ex["window_drift"] = ex["window_spread"] = None
+        return rec
     col = {"capsule_shear": "taylor_D", "settling_sphere": "vz", "sphere_stresslet": "S12",
            "inflated_sphere": "mean_radius"}[p.case]
     try:
@@ -562,6 +618,16 @@ COLUMNS = {
         ("S12/S12_0", _x("normalised_stresslet")), ("rel. error", lambda r: pct(r["relative_error"])),
         ("omega/(-gd/2)", _x("omega_z_over_half_shear")), ("drift", _x("window_drift", pct)),
         ("spread", _x("window_spread", pct))],
+    "cubic_array_viscosity": [
+        ("studies", lambda r: ",".join(r["studies"])), ("phi", _p("phi")), ("cell", _p("cell")), ("a", _p("a")),
+        ("gap", _p("gap")), ("offset", _p("offset")), ("contact", _p("contact")), ("steps", _p("steps")),
+        ("beta", lambda r: num(r["value"])), ("+-", _x("beta_standard_error", lambda v: num(v, 2))),
+        ("reference", lambda r: num(r["reference"])), ("ref +-", _x("reference_uncertainty", lambda v: num(v, 2))),
+        ("rel. error", lambda r: pct(r["relative_error"])), ("1 + 2.5 phi", _x("dilute_limit")),
+        ("|F|/F0", _x("max_force_over_stokes_drag", lambda v: num(v, 2))),
+        ("|v-u|/(gd a)", _x("max_velocity_error_over_gammadot_a", lambda v: num(v, 2))),
+        ("|w+gd/2|/(gd/2)", _x("max_spin_error_over_half_shear", lambda v: num(v, 2))),
+        ("drift", _x("window_drift", pct))],
     "inflated_sphere": [
         ("box", _p("box")), ("l_FEA", _p("l_fea")), ("FEA nodes", _x("fea_nodes")), ("steps", _p("steps")),
         ("Delta R", lambda r: num(r["value"])), ("P R^2(1-nu)/(2Et)", lambda r: num(r["reference"])),
@@ -574,7 +640,8 @@ COMMON_TAIL = [("wall s", lambda r: num(r["wall_seconds"], 3)), ("status", lambd
 TITLES = {"capsule_shear": "Capsule in shear (paper 3.2, fig. 6): Taylor D vs (5/4)(2+nu)/(1+nu) Ca_G",
           "settling_sphere": "Settling sphere in a square channel (paper 3.3, fig. 8): U/U0 in the Haberman-Sayre bracket",
           "sphere_stresslet": "Stresslet of a sphere in wall-bounded shear (paper 3.5, fig. 10): S12 / ((5/6) pi mu D^3 E12)",
-          "inflated_sphere": "Inflated sphere (paper 3.1, fig. 5): Delta R vs P R^2 (1-nu)/(2 E t)"}
+          "inflated_sphere": "Inflated sphere (paper 3.1, fig. 5): Delta R vs P R^2 (1-nu)/(2 E t)",
+          "cubic_array_viscosity": "Simple-cubic array of held rigid spheres in unbounded shear (paper 3.5, fig. 11): beta"}
 
 
 def markdown_tables(recs):

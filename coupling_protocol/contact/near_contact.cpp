@@ -77,12 +77,13 @@ ContactSettings read_contact(const Case& c) {
 }
 
 Box Box::from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity,
-                     double shear_velocity) {
+                     double shear_velocity, bool offset_held) {
   Box b;
   b.n = region.box;
   b.periodic = region.periodic;
   b.sheared_y = region.sheared[1];
   b.shear_velocity = b.sheared_y ? shear_velocity : 0.0;
+  b.offset_velocity = offset_held ? 0.0 : b.shear_velocity;
   for (int a = 0; a < 3; ++a)
     for (int side = 0; side < 2; ++side)
       if (region.touches_wall(a, side))
@@ -484,7 +485,7 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
     e.reach = std::sqrt(r2);
   }
   delta_ =
-      box_.sheared_y ? protocol::lees_edwards_offset(box_.shear_velocity, step, box_.n[0]) : 0.0;
+      box_.sheared_y ? protocol::lees_edwards_offset(box_.offset_velocity, step, box_.n[0]) : 0.0;
   std::vector<Pair> pairs;
   find_pairs(bodies, pairs);
   // The pairs in parallel, each into its own list, put together in pair order: the links, the

@@ -103,12 +103,13 @@ struct Box {
   std::array<long, 3> n{0, 0, 0};
   std::array<bool, 3> periodic{true, true, true};
   std::vector<Wall> walls;
-  bool sheared_y = false;       ///< the y faces are Lees-Edwards faces
-  double shear_velocity = 0.0;  ///< U = gammadot ny, the image above's x velocity
+  bool sheared_y = false;        ///< the y faces are Lees-Edwards faces
+  double shear_velocity = 0.0;   ///< U = gammadot ny, the image above's x velocity
+  double offset_velocity = 0.0;  ///< the rate of Delta: U, or 0 when the faces hold it
   /// Walls at the non-periodic faces of `region`'s box, at rest unless `velocity` gives one
   /// per face (index 2 axis + side).
   static Box from_region(const protocol::Region& region, const std::array<Vec, 6>& velocity = {},
-                         double shear_velocity = 0.0);
+                         double shear_velocity = 0.0, bool offset_held = false);
 };
 
 /// Where a gap ends on one body: the crossed triangle and the barycentric crossing (xi, eta) of

@@ -90,6 +90,7 @@ FlowScales flow_scales(const Case& c) {
     s.lees_edwards = true;
     const auto v = value_of(c, "shear_rate");
     s.shear_rate = v ? number(*v, "shear_rate") : 0.0;
+    s.lees_edwards_offset_held = face("lees_edwards_offset") == std::string("held");
   }
   return s;
 }

@@ -23,7 +23,14 @@ struct FlowScales {
   double shear_rate = 0.0;  ///< moving y walls' (u_high - u_low) / ny, or fluid.shear_rate between
                             ///< Lees-Edwards y faces; else 0
   bool lees_edwards = false;  ///< the y faces are Lees-Edwards (unbounded shear, paper 2.6)
-  double density = 1.0;       ///< reference fluid density (the lattice's rho0)
+  /// fluid.lees_edwards_offset = "held": the faces' offset stays 0 (a configuration that is not
+  /// advected); the velocity jump is still gammadot ny.
+  bool lees_edwards_offset_held = false;
+  /// The rate of the faces' offset Delta: gammadot ny, or 0 when held.
+  double lees_edwards_offset_velocity() const {
+    return lees_edwards && !lees_edwards_offset_held ? shear_rate * double(ny) : 0.0;
+  }
+  double density = 1.0;  ///< reference fluid density (the lattice's rho0)
   long nx = 0, ny = 0, nz = 0;
   bool periodic[3] = {true, true, true};  ///< per axis: periodic faces (else walls at 0 and n)
   /// Per face (2 axis + side): a moving wall's velocity (fluid.<face>_velocity), else zero.

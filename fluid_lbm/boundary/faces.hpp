@@ -41,6 +41,14 @@ struct BoxFaces {
   std::array<Face, 6> face{};
   /// Lees-Edwards: U = gammadot L2, the x-velocity of the image above relative to the box.
   double lees_edwards_velocity = 0.0;
+  /// Lees-Edwards: the offset Delta stays 0 while the faces keep the velocity jump U
+  /// (fluid.lees_edwards_offset = "held"): the instantaneous flow of a configuration that is not
+  /// advected, as the cubic array of Fig. 11. False: Delta = U t (paper 2.6).
+  bool lees_edwards_offset_held = false;
+  /// The rate at which Delta grows: U, or 0 when held.
+  double lees_edwards_offset_velocity() const {
+    return lees_edwards_offset_held ? 0.0 : lees_edwards_velocity;
+  }
   LeesEdwardsInterpolation lees_edwards_interpolation = LeesEdwardsInterpolation::Cubic;
   bool lees_edwards() const { return at(1, 0).kind == FaceKind::LeesEdwards; }
   Face& at(int axis, int side) { return face[2 * axis + side]; }

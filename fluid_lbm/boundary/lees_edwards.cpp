@@ -21,10 +21,12 @@ std::array<double, 4> interpolation_weights(double s, bool cubic) {
 
 template <class T>
 LeesEdwardsFaces<T>::LeesEdwardsFaces(const Grid& g, std::int64_t stride, double velocity,
+                                      double offset_velocity,
                                       LeesEdwardsInterpolation interpolation)
     : g_(g),
       st_(stride),
       velocity_(velocity),
+      offset_velocity_(offset_velocity),
       active_(true),
       cubic_(interpolation == LeesEdwardsInterpolation::Cubic) {
   // Side 0: leaving through y_high (c_y = +1) into y = 0, from the image below (-Delta, -U).
@@ -198,7 +200,7 @@ template <class T>
 template <bool Odd>
 void LeesEdwardsFaces<T>::apply(T* f, long t) {
   const int rows = 2 * g_.nz;
-  const double delta = lees_edwards_offset(velocity_, t, g_.nx);
+  const double delta = lees_edwards_offset(offset_velocity_, t, g_.nx);
 #pragma omp for schedule(static)
   for (int r = 0; r < rows; ++r) write_destinations<Odd>(f, r / g_.nz, r % g_.nz, delta);
 }

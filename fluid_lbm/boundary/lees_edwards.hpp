@@ -61,8 +61,9 @@ template <class T>
 class LeesEdwardsFaces {
  public:
   LeesEdwardsFaces() = default;  ///< none
-  /// velocity: U, the x-velocity of the image above relative to the box (lattice units).
-  LeesEdwardsFaces(const Grid& g, std::int64_t stride, double velocity,
+  /// velocity: U, the x-velocity of the image above relative to the box (lattice units);
+  /// offset_velocity: the rate of the offset Delta (U, or 0 for a held offset, faces.hpp).
+  LeesEdwardsFaces(const Grid& g, std::int64_t stride, double velocity, double offset_velocity,
                    LeesEdwardsInterpolation interpolation);
   bool active() const { return active_; }
   double velocity() const { return velocity_; }
@@ -120,7 +121,7 @@ class LeesEdwardsFaces {
 
   Grid g_;
   std::int64_t st_ = 0;
-  double velocity_ = 0.0;
+  double velocity_ = 0.0, offset_velocity_ = 0.0;
   bool active_ = false, cubic_ = true;
   std::array<Side, 2> side_{};
   /// The transformed post-collision values of each side's source layer, [side][k][z][j], each row

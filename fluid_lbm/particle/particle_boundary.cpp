@@ -75,7 +75,9 @@ ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<Particl
               {fluid.faces.periodic(0), fluid.faces.periodic(1), fluid.faces.periodic(2)}};
   if (fluid.faces.lees_edwards()) {
     lattice_.sheared[1] = true;
-    for (State& st : state_) st.images = ShearImages(fluid.faces.lees_edwards_velocity, g.nx, g.ny);
+    for (State& st : state_)
+      st.images = ShearImages(fluid.faces.lees_edwards_velocity,
+                              fluid.faces.lees_edwards_offset_velocity(), g.nx, g.ny);
   }
   mask_.assign(std::size_t(g.interior_nodes()), 0);
   scratch_.assign(mask_.size(), 0);

@@ -18,7 +18,7 @@ SurfaceState ShearImages::seen(const SurfaceState& s, long t) {
   const bool below = hi > double(ny_) - kReach;  // seen from the bottom layers, shifted down
   const bool above = lo < kReach;                // seen from the top layers, shifted up
   if (!below && !above) return s;
-  const double delta = lees_edwards_offset(velocity_, t, nx_);
+  const double delta = lees_edwards_offset(offset_velocity_, t, nx_);
   struct Shift {
     double dx, dy, du;
   };

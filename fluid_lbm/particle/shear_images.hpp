@@ -28,9 +28,10 @@ namespace lbfea::fluid {
 class ShearImages {
  public:
   ShearImages() = default;  ///< no Lees-Edwards faces: seen() is the surface itself
-  /// `velocity`: U, the x velocity of the image above relative to the box; `nx`, `ny`: the box.
-  ShearImages(double velocity, int nx, int ny)
-      : active_(true), velocity_(velocity), nx_(nx), ny_(ny) {}
+  /// `velocity`: U, the x velocity of the image above relative to the box; `offset_velocity`:
+  /// the rate of its x offset (U, or 0 when the faces hold it, faces.hpp); `nx`, `ny`: the box.
+  ShearImages(double velocity, double offset_velocity, int nx, int ny)
+      : active_(true), velocity_(velocity), offset_velocity_(offset_velocity), nx_(nx), ny_(ny) {}
 
   /// The surface and its images at lattice time t (the time of the collision the links act in).
   /// The result views this object's storage (valid until the next call) or `s` itself.
@@ -44,7 +45,7 @@ class ShearImages {
 
  private:
   bool active_ = false;
-  double velocity_ = 0.0;
+  double velocity_ = 0.0, offset_velocity_ = 0.0;
   int nx_ = 0, ny_ = 0;
   int copies_ = 1;
   std::vector<double> xyz_, v_;

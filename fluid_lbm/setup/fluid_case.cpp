@@ -74,6 +74,14 @@ coupling::Schema fluid_schema() {
       .help(
           "lees_edwards faces: interpolation of the populations at the non-integer offset (cubic "
           "keeps second order; linear never overshoots but is first order)");
+  f.string("lees_edwards_offset")
+      .def("sliding")
+      .choices({"sliding", "held"})
+      .help(
+          "lees_edwards faces: sliding, the images' x offset grows as gammadot ny t (paper 2.6); "
+          "held, it stays 0 while the faces keep the velocity jump gammadot ny: the "
+          "instantaneous flow of a configuration that is not advected (Fig. 11's cubic array, "
+          "with solid.type.held_in_place)");
   f.string("initial")
       .def("rest")
       .choices({"rest", "uniform", "taylor_green", "poiseuille", "couette", "shear"})
@@ -186,6 +194,8 @@ void check_lees_edwards(const coupling::Case& c) {
   if (!sheared) {
     if (f.string("lees_edwards_interpolation") != "cubic")
       f.fail("lees_edwards_interpolation", "is only used by lees_edwards faces; remove the key");
+    if (f.string("lees_edwards_offset") != "sliding")
+      f.fail("lees_edwards_offset", "is only used by lees_edwards faces; remove the key");
     if (f.real("shear_rate") != 0.0)
       f.fail("shear_rate",
              "is only used by lees_edwards faces; set y_low and y_high = "
@@ -312,6 +322,7 @@ FluidSetup read_fluid_case(const coupling::Case& c) {
     s.params.faces.lees_edwards_interpolation = f.string("lees_edwards_interpolation") == "linear"
                                                     ? LeesEdwardsInterpolation::Linear
                                                     : LeesEdwardsInterpolation::Cubic;
+    s.params.faces.lees_edwards_offset_held = f.string("lees_edwards_offset") == "held";
   }
   s.precision = f.string("precision") == "float" ? Precision::Float : Precision::Double;
   s.initial = f.string("initial");

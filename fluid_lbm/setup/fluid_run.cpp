@@ -88,13 +88,16 @@ coupling::RunResult run_fluid(coupling::RunContext& ctx) {
   m["nu"] = setup.nu();
   if (setup.params.faces.lees_edwards()) {
     const double U = setup.params.faces.lees_edwards_velocity;
-    m["lees_edwards"] = {{"shear_rate", U / g.ny},
-                         {"velocity_jump", U},
-                         {"offset", lees_edwards_offset(U, r.steps, g.nx)},
-                         {"interpolation", setup.params.faces.lees_edwards_interpolation ==
-                                                   LeesEdwardsInterpolation::Cubic
-                                               ? "cubic"
-                                               : "linear"}};
+    m["lees_edwards"] = {
+        {"shear_rate", U / g.ny},
+        {"velocity_jump", U},
+        {"offset",
+         lees_edwards_offset(setup.params.faces.lees_edwards_offset_velocity(), r.steps, g.nx)},
+        {"offset_held", setup.params.faces.lees_edwards_offset_held},
+        {"interpolation",
+         setup.params.faces.lees_edwards_interpolation == LeesEdwardsInterpolation::Cubic
+             ? "cubic"
+             : "linear"}};
   }
   if (status == "ok") {
     const std::string& an = setup.analytic;

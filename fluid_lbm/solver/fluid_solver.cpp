@@ -31,6 +31,7 @@ class LatticeSolver final : public FluidSolver {
         force_(BodyForce<T>::make(p.body_force)) {
     if (p.faces.lees_edwards())
       shear_ = LeesEdwardsFaces<T>(p.grid, pop_.stride(), p.faces.lees_edwards_velocity,
+                                   p.faces.lees_edwards_offset_velocity(),
                                    p.faces.lees_edwards_interpolation);
     T* f = pop_.data();
     const std::int64_t n = std::int64_t(pop_.stride()) * Q;

@@ -72,9 +72,8 @@ void add_solver_keys(coupling::Schema& schema) {
       .choices(words<Study>())
       .help(
           "verification study against an analytic reference (uses the first type and "
-          "[solid.load]); capsule_shear, inflated_sphere, settling_sphere, sphere_stresslet and "
-          "pair_passing are "
-          "the paper's coupled checks (3.1-3.5)");
+          "[solid.load]); capsule_shear, inflated_sphere, settling_sphere, sphere_stresslet, "
+          "pair_passing and cubic_array are the paper's coupled checks (3.1-3.5, Fig. 11)");
   s.reals("refine_l_fea")
       .def(std::vector<double>{})
       .help(
@@ -157,6 +156,12 @@ void add_type_section(coupling::Schema& schema) {
       .greater_than(0)
       .dimension(coupling::units::dim::Density)
       .help("density (mass per volume)");
+  t.boolean("held_in_place")
+      .def(false)
+      .help(
+          "rigid: the body's velocity and spin follow the loads but its position and orientation "
+          "stay: the instantaneous flow of a configuration that is not advected (Fig. 11's cubic "
+          "array; with fluid.lees_edwards_offset = \"held\" between Lees-Edwards faces)");
   t.real("thickness")
       .def(0.1)
       .greater_than(0)
@@ -300,6 +305,10 @@ void check_solid_case(const Case& c) {
       t.fail("shape", "must be \"plate\" for an oscillator (a flat plate on a spring)");
     if (kind == TypeKind::Rigid && shape == Shape::Plate)
       t.fail("shape", "is not a closed surface; a rigid type needs one");
+    if (kind != TypeKind::Rigid && t.boolean("held_in_place"))
+      t.fail("held_in_place",
+             "applies to rigid types only (a deformable body held in place would still deform "
+             "with the flow); set kind = \"rigid\" or remove the key");
     if ((t.real("membrane_shear_modulus") > 0) != (t.real("bending_stiffness") > 0))
       t.fail("membrane_shear_modulus", "and bending_stiffness must be given together (or neither)");
     const auto& w = t.reals("damping_frequencies");
@@ -502,6 +511,7 @@ TypeDescription build_type(const CaseTable& t, const CaseTable& solid,
       d.quality = quality(m);
       d.rigid = std::make_shared<RigidParticleType>(
           RigidParticleType::solid_of(d.name, m, t.real("rho")));
+      d.rigid->held = t.boolean("held_in_place");
     }
   } catch (const InputError&) {
     throw;

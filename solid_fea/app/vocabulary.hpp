@@ -25,7 +25,8 @@ enum class Study {
   InflatedSphere,
   SettlingSphere,
   SphereStresslet,  // coupled (coupled/verification.hpp)
-  PairPassing       // coupled: two particles passing in shear (paper 2.5's near contact)
+  PairPassing,      // coupled: two particles passing in shear (paper 2.5's near contact)
+  CubicArray        // coupled: the held simple-cubic array's viscosity (paper 3.5, Fig. 11)
 };
 
 /// The word of each value, in the order the schema lists them.
@@ -57,7 +58,7 @@ struct Words<Analysis> {
 };
 template <>
 struct Words<Study> {
-  static constexpr std::array<std::pair<Study, const char*>, 9> table{
+  static constexpr std::array<std::pair<Study, const char*>, 10> table{
       {{Study::None, "none"},
        {Study::ShellInflation, "shell_inflation"},
        {Study::ShellBreathing, "shell_breathing"},
@@ -66,7 +67,8 @@ struct Words<Study> {
        {Study::InflatedSphere, "inflated_sphere"},
        {Study::SettlingSphere, "settling_sphere"},
        {Study::SphereStresslet, "sphere_stresslet"},
-       {Study::PairPassing, "pair_passing"}}};
+       {Study::PairPassing, "pair_passing"},
+       {Study::CubicArray, "cubic_array"}}};
 };
 
 template <class E>

@@ -67,7 +67,9 @@ ContactLoads::ContactLoads(const coupling::Case& c, const CoupledScene& scene,
   std::array<contact::Vec, 6> walls{};
   for (std::size_t k = 0; k < 6; ++k) walls[k] = flow.wall_velocity[k];
   // Between Lees-Edwards faces the images across them move U = gammadot ny faster or slower.
-  model_.emplace(s, contact::Box::from_region(box, walls, flow.shear_rate * double(flow.ny)),
+  model_.emplace(s,
+                 contact::Box::from_region(box, walls, flow.shear_rate * double(flow.ny),
+                                           flow.lees_edwards_offset_held),
                  flow.viscosity, velocity_scale(c, scene, flow), topo);
   tolerance_ = s.tolerance;
   double rmin = 1e300;

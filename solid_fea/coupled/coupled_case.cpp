@@ -121,6 +121,25 @@ void check_spreading(const Case& c) {
            "solid.spreading = \"linear\"");
 }
 
+// A held offset keeps the images where the bodies were at t = 0, so only bodies that are not
+// advected may sit between such faces; and a body held in place between sliding faces would meet
+// images that slide past it, which is not the configuration it was held in.
+void check_held_configuration(const Case& c, const proto::FlowScales& f) {
+  if (!f.lees_edwards) return;
+  for (const auto& t : c.tables("solid.type")) {
+    const bool held = kind_of(t) == TypeKind::Rigid && t.boolean("held_in_place");
+    if (f.lees_edwards_offset_held && !held)
+      t.fail(kind_of(t) == TypeKind::Rigid ? "held_in_place" : "kind",
+             "must hold the body in place (kind = \"rigid\", held_in_place = true) when "
+             "fluid.lees_edwards_offset = \"held\": the images do not follow a body that moves; "
+             "set fluid.lees_edwards_offset = \"sliding\" for advected bodies");
+    if (!f.lees_edwards_offset_held && held)
+      t.fail("held_in_place",
+             "needs fluid.lees_edwards_offset = \"held\" between Lees-Edwards faces: with a "
+             "sliding offset the images move past a body held in place");
+  }
+}
+
 }  // namespace
 
 void check_coupled_case(const Case& c) {
@@ -129,6 +148,7 @@ void check_coupled_case(const Case& c) {
   check_capillary_number(c, flow);
   check_oscillators(c, flow);
   check_spreading(c);
+  check_held_configuration(c, flow);
   check_placement(c, flow.whole_box());
   check_contact_case(c, flow);
   if (const CoupledStudy* study = coupled_study(c)) study->check(c);

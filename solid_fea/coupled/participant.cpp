@@ -343,7 +343,7 @@ void SolidParticipant::iterate() {
 /// Diagnostics rows and surface output at their cadence; the volume guard on each row.
 void SolidParticipant::observe() {
   if (step_ % cadence_.diagnostics == 0) {
-    const auto rows = diagnostics_.record(step_, xs_, loads_);
+    const auto rows = diagnostics_.record(step_, xs_, loads_, contact_.forces());
     if (ctx_.status.wants_metric() && !rows.empty()) ctx_.status.set_metric(key_metric(rows[0]));
     auto bad = volume_loss(rows, scene_, guards_, step_);
     if (!bad) bad = energy_growth(diagnostics_, scene_.size(), growth_, step_);

@@ -56,7 +56,7 @@ void stresslet_points(const Body& b, const Eigen::Matrix3Xd& x, const NodalForce
 }  // namespace
 
 ParticleRow ParticleDiagnostics::diagnose(long step, long p, const Eigen::Matrix3Xd& x,
-                                          const Loads& loads) const {
+                                          const Loads& loads, const NodalForces* contact) const {
   const ParticleSystem& sys = scene_.system;
   const Body& b = scene_.bodies[std::size_t(p)];
   const NodalForces& f = loads.forces()[std::size_t(p)];
@@ -87,6 +87,14 @@ ParticleRow ParticleDiagnostics::diagnose(long step, long p, const Eigen::Matrix
   r.omega = fitted_spin(x, v, m.centroid, r.velocity);
   std::vector<double> pts, fs;
   stresslet_points(b, x, f, loads, p, pts, fs);
+  if (contact)
+    for (long i = 0; i < std::min(x.cols(), contact->force.cols()); ++i) {
+      if (contact->force.col(i).isZero(0.0)) continue;
+      for (int a = 0; a < 3; ++a) {
+        pts.push_back(x(a, i));
+        fs.push_back(contact->force(a, i));
+      }
+    }
   std::vector<double> vel(v.data(), v.data() + v.size());
   r.stresslet = stresslet(pts, fs, m.centroid, xspan, b.triangles, vel,
                           stresslet_velocity_coefficient(b, mu_));
@@ -95,10 +103,12 @@ ParticleRow ParticleDiagnostics::diagnose(long step, long p, const Eigen::Matrix
 
 std::span<const ParticleRow> ParticleDiagnostics::record(long step,
                                                          const std::vector<Eigen::Matrix3Xd>& xs,
-                                                         const Loads& loads) {
+                                                         const Loads& loads,
+                                                         const std::vector<NodalForces>& contact) {
   const std::size_t first = rows_.size();
   for (long p = 0; p < scene_.size(); ++p)
-    rows_.push_back(diagnose(step, p, xs[std::size_t(p)], loads));
+    rows_.push_back(diagnose(step, p, xs[std::size_t(p)], loads,
+                             std::size_t(p) < contact.size() ? &contact[std::size_t(p)] : nullptr));
   return std::span<const ParticleRow>(rows_).subspan(first);
 }
 

@@ -12,6 +12,12 @@
 //   inside;
 //                                                                  zero for rigid motion anyway).
 // With mu_in = mu and a force-free membrane S = 0, as a material surface of the fluid must give.
+// The near-contact forces (paper 2.5) enter the sum too, at the nodes they are spread to: they
+// stand for the traction the lattice does not resolve in a gap below a link (lubrication) or act
+// between the bodies (contact), and either way the bulk stress holds their first moment: a body's
+// share of the volume integral of sigma is the surface moment of the fluid's traction plus
+// sum (x_i - c) F_i of the forces applied to it (Batchelor 1977). Without them a lubricated
+// sliding gap would leave its stress out of mu_r.
 #pragma once
 
 #include <filesystem>
@@ -51,9 +57,11 @@ class ParticleDiagnostics {
   ParticleDiagnostics(const CoupledScene& scene, Viscosities mu) : scene_(scene), mu_(mu) {}
 
   /// Appends one row per particle for `step`: the state of scene.system, the surfaces `xs` the
-  /// fluid saw, and this step's loads. Returns the rows added.
+  /// fluid saw, this step's loads and the near-contact forces that acted with them (one per
+  /// particle, spread to its nodes; empty without the model). Returns the rows added.
   std::span<const ParticleRow> record(long step, const std::vector<Eigen::Matrix3Xd>& xs,
-                                      const Loads& loads);
+                                      const Loads& loads,
+                                      const std::vector<NodalForces>& contact = {});
 
   const std::vector<ParticleRow>& rows() const { return rows_; }
   /// Mean of f(row) over particle p's rows with step >= from (NaN when none).
@@ -77,7 +85,8 @@ class ParticleDiagnostics {
   void restore(const coupling::checkpoint::Saved& in);
 
  private:
-  ParticleRow diagnose(long step, long p, const Eigen::Matrix3Xd& x, const Loads& loads) const;
+  ParticleRow diagnose(long step, long p, const Eigen::Matrix3Xd& x, const Loads& loads,
+                       const NodalForces* contact) const;
 
   const CoupledScene& scene_;
   Viscosities mu_;

@@ -5,12 +5,13 @@ namespace lbfea::solid {
 ShearWrap::ShearWrap(const coupling::protocol::FlowScales& flow)
     : active_(flow.lees_edwards),
       velocity_(flow.shear_rate * double(flow.ny)),
+      offset_velocity_(flow.lees_edwards_offset_velocity()),
       nx_(flow.nx),
       ny_(flow.ny) {}
 
 long ShearWrap::apply(ParticleSystem& system, long t) {
   if (!active_) return 0;
-  const double delta = coupling::protocol::lees_edwards_offset(velocity_, t, nx_);
+  const double delta = coupling::protocol::lees_edwards_offset(offset_velocity_, t, nx_);
   long moved = 0;
   for (long p = 0; p < system.size(); ++p) {
     const double y = system.pose(p).centre.y();

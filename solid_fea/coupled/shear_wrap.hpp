@@ -26,7 +26,8 @@ class ShearWrap {
 
  private:
   bool active_ = false;
-  double velocity_ = 0.0;  ///< U
+  double velocity_ = 0.0;         ///< U
+  double offset_velocity_ = 0.0;  ///< the rate of Delta: U, or 0 when the faces hold it
   long nx_ = 0, ny_ = 0;
   long crossings_ = 0;
 };

@@ -1,5 +1,7 @@
 #include "solid_fea/coupled/verification.hpp"
 
+#include "solid_fea/coupled/bulk_stress.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -184,6 +186,98 @@ void evaluate_pair(const StudyInputs& in, json& m) {
       "the half-turn symmetry of the pair: relative_error = max |(c0 + c1)(t) - (c0 + c1)(0)| / R";
 }
 
+void check_cubic_array(const Case& c) {
+  const auto& s = c.table("solid");
+  for (const auto& t : c.tables("solid.type"))
+    if (kind_of(t) != TypeKind::Rigid || shape_of(t) != Shape::Sphere ||
+        !t.boolean("held_in_place"))
+      s.fail("verify",
+             "cubic_array needs rigid spheres held in place (kind = \"rigid\", shape = "
+             "\"sphere\", held_in_place = true): the problem is the array's instantaneous stress");
+  if (c.tables("solid.type").size() != 1)
+    s.fail("verify", "cubic_array needs one [[solid.type]] (equal spheres)");
+  const auto flow = coupling::protocol::flow_scales(c);
+  if (!flow.lees_edwards || !flow.lees_edwards_offset_held || flow.shear_rate == 0.0)
+    s.fail("verify",
+           "cubic_array needs Lees-Edwards y faces with a shear rate and fluid.lees_edwards_offset "
+           "= \"held\" (the array is not advected, so neither are its images)");
+}
+
+/// The array's instantaneous viscosity (paper 3.5, Fig. 11). What is imposed: the spheres' centres
+/// and orientations stay (held_in_place), the faces' offset stays 0 while they carry the velocity
+/// jump gammadot ny, and each sphere's velocity and spin follow the fluid's force and torque from
+/// rest. At steady state each sphere is force- and torque-free; by the array's inversion symmetry
+/// about each centre a free sphere then moves with the mean flow at its centre, and by the
+/// 90-degree turn about z (which reverses E12 but not the vorticity) it spins at -gammadot/2, so
+/// its velocity and spin against those are the check that the steady state was reached, and the
+/// residual force and torque say how far it is. beta is then mu_r = 1 + sum S12 / (mu gammadot V)
+/// (bulk_stress.hpp), block-averaged over the summary's window.
+void evaluate_cubic_array(const StudyInputs& in, json& m) {
+  const auto& flow = in.flow;
+  const double gd = flow.shear_rate, mu = flow.viscosity;
+  const double a = first_type(in.c).real("radius");
+  const double V = double(flow.nx) * double(flow.ny) * double(flow.nz);
+  const long N = in.scene.size();
+  double mesh_volume = 0.0;
+  for (const Body& b : in.scene.bodies) mesh_volume += b.volume0;
+  const auto series = bulk_stress_series(in.diagnostics.rows(), flow);
+  std::vector<double> mu_r;
+  for (const BulkStressRow& r : series)
+    if (r.step >= in.average_from) mu_r.push_back(r.mu_r);
+  const BlockAverage beta = block_average(mu_r, kBlocks);
+  // Each sphere's first and last row in the window: the spin's change over it is the mean torque
+  // (a held rigid sphere's angular momentum is I omega, I its inertia about the centre).
+  const RigidParticleType& T = *in.scene.types.front().rigid;
+  const double I = T.inertia.trace() / 3.0;
+  const double force_scale = 6.0 * M_PI * mu * a * (gd * a);  // Stokes drag at gammadot a
+  const double torque_scale = 8.0 * M_PI * mu * a * a * a * (0.5 * gd);  // spin off by gammadot/2
+  std::vector<const ParticleRow*> first(std::size_t(N), nullptr), last(std::size_t(N), nullptr);
+  for (const ParticleRow& r : in.diagnostics.rows()) {
+    if (r.step < in.average_from || r.particle < 0 || r.particle >= N) continue;
+    const auto p = std::size_t(r.particle);
+    if (!first[p]) first[p] = &r;
+    last[p] = &r;
+  }
+  double worst_force = 0.0, worst_net = 0.0, worst_torque = 0.0, worst_velocity = 0.0,
+         worst_spin = 0.0;
+  for (long p = 0; p < N; ++p) {
+    const ParticleRow *r0 = first[std::size_t(p)], *r1 = last[std::size_t(p)];
+    if (!r0 || !r1) continue;
+    std::array<double, 3> u{}, w{};
+    coupling::protocol::undisturbed_motion(flow, {r1->centre.x(), r1->centre.y(), r1->centre.z()},
+                                           u, w);
+    const Vec3 dv = r1->velocity - Vec3(u[0], u[1], u[2]);
+    worst_force = std::max(worst_force, r1->force.norm() / force_scale);
+    worst_velocity = std::max(worst_velocity, dv.norm() / (gd * a));
+    worst_spin = std::max(worst_spin, (r1->omega - Vec3(w[0], w[1], w[2])).norm() / (0.5 * gd));
+    if (r1->step > r0->step) {  // the window's mean net force and torque, from the momenta
+      const double dt = double(r1->step - r0->step);
+      worst_net = std::max(
+          worst_net, in.scene.mass(p) * (r1->velocity - r0->velocity).norm() / dt / force_scale);
+      worst_torque = std::max(worst_torque, I * (r1->omega - r0->omega).norm() / dt / torque_scale);
+    }
+  }
+  m["value"] = beta.mean;
+  m["beta"] = beta.mean;
+  m["beta_standard_error"] = beta.standard_error;
+  m["spheres"] = N;
+  m["radius"] = a;
+  m["volume_fraction"] = double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
+  m["volume_fraction_mesh"] = mesh_volume / V;
+  m["dilute_limit"] = 1.0 + 2.5 * double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
+  m["max_force_over_stokes_drag"] = worst_force;
+  m["max_net_force_over_stokes_drag"] = worst_net;
+  m["max_torque_over_rotlet"] = worst_torque;
+  m["max_velocity_error_over_gammadot_a"] = worst_velocity;
+  m["max_spin_error_over_half_shear"] = worst_spin;
+  m["reference_meaning"] =
+      "beta = mu_r of the held array (force- and torque-free spheres): compare with "
+      "docs/validation/cubic_array_reference.csv (independent Stokes solution); residuals: the "
+      "fluid's |F| / (6 pi mu a gammadot a) at the last row, the window's mean net force m dv/dt "
+      "and torque I d(omega)/dt / (8 pi mu a^3 gammadot / 2), |v - u(centre)| / (gammadot a), "
+      "|omega + gammadot/2 e_z| / (gammadot / 2)";
+}
+
 }  // namespace
 
 const std::vector<CoupledStudy>& coupled_studies() {
@@ -193,6 +287,7 @@ const std::vector<CoupledStudy>& coupled_studies() {
       {Study::SettlingSphere, "3.3", check_settling, evaluate_settling},
       {Study::SphereStresslet, "3.5", check_stresslet, evaluate_stresslet},
       {Study::PairPassing, "2.5", check_pair, evaluate_pair},
+      {Study::CubicArray, "3.5", check_cubic_array, evaluate_cubic_array},
   };
   return table;
 }

@@ -8,6 +8,10 @@
 //   sphere_stresslet 3.5  S12 = (5/6) pi mu D^3 E12 (Batchelor & Green 1972, dilute)
 //   pair_passing     2.5  two particles passing in wall-bounded shear: no overlap, the half-turn
 //                         symmetry of their trajectories, the smallest gap and lateral shift
+//   cubic_array      3.5  a simple-cubic array of rigid spheres held in place between held
+//                         Lees-Edwards faces (Fig. 11): beta = mu_r, and how force- and
+//                         torque-free the spheres are (their velocity and spin against the mean
+//                         flow's, the residual force and torque)
 // Averages are over the summary's window (solid.average_steps). docs/formulas.md gives each
 // reference's definitions and range.
 #pragma once

@@ -362,6 +362,7 @@ void ParticleSystem::step_rigid(RigidGroup& G, const std::vector<NodalForces>& f
     }
     G.velocity[c] += h * F / G.type.mass;
     G.angular_momentum[c] += h * T;
+    if (G.type.held) continue;
     const Vec3 w = angular_velocity(G, static_cast<long>(c));
     pose.rotation = rotation_from_vector(h * w) * pose.rotation;
     pose.centre += h * G.velocity[c];

@@ -97,6 +97,11 @@ struct RigidParticleType {
   double mass = 1;
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Identity();  ///< about the centre of mass, body axes
   std::optional<Tether> tether;  ///< set: moves only along the tether's axis
+  /// Held in place: the velocity and spin follow the loads (a free body's momenta), but the
+  /// centre and the orientation do not move. The instantaneous problem of a configuration that is
+  /// not advected (Fig. 11's cubic array): at steady state the body is force- and torque-free,
+  /// with the velocity and spin of a free body at that place.
+  bool held = false;
   /// Uniform solid of density rho enclosed by a closed, outward surface.
   static RigidParticleType solid_of(std::string name, SurfaceMesh surface, double rho);
 };

@@ -70,6 +70,7 @@ TEST(FluidCase, LeesEdwardsMisuseNamesTheKey) {
       {pair + "shear_rate = 0.2\n", "mach_limit"},
       {"shear_rate = 1e-3\n", "fluid.shear_rate"},
       {"lees_edwards_interpolation = \"linear\"\n", "fluid.lees_edwards_interpolation"},
+      {"lees_edwards_offset = \"held\"\n", "fluid.lees_edwards_offset"},
       {"analytic = \"uniform_shear\"\n", "fluid.analytic"},
       {pair + "shear_rate = 1e-3\nanalytic = \"uniform_shear\"\n", "initial = \"shear\""},
       {pair + "shear_rate = 1e-3\n[[fluid.particle]]\nshape = \"sphere\"\nradius = 1.5\n"

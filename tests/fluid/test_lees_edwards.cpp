@@ -138,6 +138,21 @@ TEST(LeesEdwards, UniformShearStaysExact) {
       }
 }
 
+// Guards fluid.lees_edwards_offset = "held" (the cubic array of Fig. 11): the offset stays 0 but
+// the faces still carry the velocity jump, so the uniform shear stays exact (round-off, as above);
+// without the jump it would decay towards rest within a few thousand steps (the wrong reading
+// below loses 0.1 U in 2000), and the held offset reads 0 at any time.
+TEST(LeesEdwards, AHeldOffsetKeepsTheVelocityJump) {
+  FluidParams p = sheared_box(6, 24, 3, 8e-4);
+  p.faces.lees_edwards_offset_held = true;
+  EXPECT_EQ(p.faces.lees_edwards_offset_velocity(), 0.0);
+  EXPECT_EQ(lees_edwards_offset(p.faces.lees_edwards_offset_velocity(), 12345, 6), 0.0);
+  auto s = FluidSolver::create(p, Precision::Double);
+  s->initialize(uniform_shear_field(24, 8e-4));
+  s->advance(2000);
+  EXPECT_LT(uniform_shear_error(*s, 8e-4), 1e-12);
+}
+
 // Decides the paper's "U = +-gammadot L2 / 2" (2.6): taken as the velocity jump of the transform,
 // the uniform shear is not continued and decays towards half the shear rate; the jump must be
 // gammadot L2 (the uniform-shear test above). The wrong reading's error after 2000 steps is of

@@ -170,6 +170,34 @@ TEST(CoupledDiagnostics, MembraneStressletCountsTheInteriorViscosity) {
   EXPECT_NEAR(S12(solid, 0.0), -2 * mu * V * E12, 1e-12 * mu * V * E12);
 }
 
+TEST(CoupledDiagnostics, NearContactForcesEnterTheStresslet) {
+  // Guards the bulk stress of lubricated gaps: a near-contact force pair applied at two opposite
+  // nodes of a rigid sphere at rest (no fluid load) is a force dipole, and the stresslet must hold
+  // its first moment, S = sum 1/2 ((x - c) F + F (x - c)), trace-free as the stresslet is; before
+  // the fix it held only the links' forces and gave 0. Exact: the sum is the formula's own
+  // (round-off, 1e-15 of |x F|).
+  const SurfaceMesh m = sphere_surface(5.0, 2.0);
+  CoupledScene scene = rigid_scene(m, Vec3(20, 20, 20));
+  Loads loads(scene, {proto::Spreading::Linear, 1.0, Vec3::Zero()});
+  loads.take(proto::TractionView{}, 0, scene.positions());
+  ParticleDiagnostics diag(scene, {0.1, 0.1});
+  const Eigen::Matrix3Xd x = scene.system.positions(0);
+  NodalForces contact{Eigen::Matrix3Xd::Zero(3, x.cols()), Eigen::Matrix3Xd()};
+  const Vec3 F(1e-3, 2e-3, 0.0);
+  contact.force.col(0) = F;
+  contact.force.col(1) = -F;
+  const ParticleRow without = diag.record(0, scene.positions(), loads)[0];
+  const ParticleRow with = diag.record(1, scene.positions(), loads, {contact})[0];
+  const Vec3 c = with.centre;
+  const Eigen::Matrix3d xf =
+      (Vec3(x.col(0)) - c) * F.transpose() - (Vec3(x.col(1)) - c) * F.transpose();
+  Eigen::Matrix3d want = 0.5 * (xf + xf.transpose());
+  want -= want.trace() / 3.0 * Eigen::Matrix3d::Identity();
+  EXPECT_EQ(without.stresslet.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT((with.stresslet - want).cwiseAbs().maxCoeff(), 1e-15 * 10.0 * F.norm());
+  EXPECT_GT(want.cwiseAbs().maxCoeff(), 1e-3 * F.norm());  // not vacuous: the dipole has a moment
+}
+
 TEST(CoupledDiagnostics, SpinFitIsExactForRigidRotation) {
   // Guards fitted_spin: v = V + w x (x - c) is recovered to round-off.
   const Eigen::Matrix3Xd x = as_matrix(sphere_surface(5.0, 2.0).nodes);
@@ -189,10 +217,10 @@ TEST(StabilityAdvice, MembraneMassLimitScalesWithTheMeshSquared) {
   EXPECT_LT(membrane_areal_mass_limit(1.5), 6.0);
 }
 
-TEST(Verification, CoupledStudiesAreTheFourPaperChecksAndThePair) {
-  // Guards the table: the paper's four coupled checks (3.1, 3.2, 3.3, 3.5) and the passing pair of
-  // the near-contact model (2.5), each once, none of the standalone studies, each with a check and
-  // an evaluation.
+TEST(Verification, CoupledStudiesAreThePaperChecksAndThePair) {
+  // Guards the table: the paper's coupled checks (3.1, 3.2, 3.3, 3.5 and Fig. 11's cubic array)
+  // and the passing pair of the near-contact model (2.5), each once, none of the standalone
+  // studies, each with a check and an evaluation.
   std::vector<Study> ids;
   for (const CoupledStudy& s : coupled_studies()) {
     ids.push_back(s.id);
@@ -202,7 +230,7 @@ TEST(Verification, CoupledStudiesAreTheFourPaperChecksAndThePair) {
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids,
             (std::vector<Study>{Study::CapsuleShear, Study::InflatedSphere, Study::SettlingSphere,
-                                Study::SphereStresslet, Study::PairPassing}));
+                                Study::SphereStresslet, Study::PairPassing, Study::CubicArray}));
 }
 
 namespace {
@@ -244,6 +272,28 @@ std::string coupled_check_error(const lbfea::coupling::Case& c) {
 }
 
 }  // namespace
+
+// Guards the held configuration (Fig. 11): held faces need bodies held in place and the reverse,
+// each refusal naming the key to change; held_in_place is for rigid types only; the shipped case
+// (both held) passes.
+TEST(CoupledCase, AHeldConfigurationNeedsHeldFacesAndHeldBodies) {
+  EXPECT_EQ(coupled_check_error(
+                case_with("cubic_array_viscosity", "held_in_place = true", "held_in_place = true")),
+            "");
+  std::string e = coupled_check_error(
+      case_with("cubic_array_viscosity", "lees_edwards_offset = \"held\"\ninitial", "initial"));
+  EXPECT_NE(e.find("solid.type.held_in_place"), std::string::npos) << e;
+  EXPECT_NE(e.find("fluid.lees_edwards_offset = \"held\""), std::string::npos) << e;
+  e = coupled_check_error(case_with("cubic_array_viscosity", "held_in_place = true", ""));
+  EXPECT_NE(e.find("solid.type.held_in_place"), std::string::npos) << e;
+  EXPECT_NE(e.find("images do not follow"), std::string::npos) << e;
+  try {
+    check_solid_case(case_with("cubic_array_viscosity", "kind = \"rigid\"", "kind = \"shell\""));
+    ADD_FAILURE() << "a shell held in place was accepted";
+  } catch (const lbfea::coupling::InputError& x) {
+    EXPECT_NE(std::string(x.what()).find("held_in_place"), std::string::npos) << x.what();
+  }
+}
 
 TEST(CoupledCase, PlacementMustFitTheChannel) {
   // Guards the placement check: the capsule case's walls are at y = 0 and 32; a capsule of radius 6

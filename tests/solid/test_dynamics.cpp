@@ -233,6 +233,34 @@ TEST(Rigid, FreeBodyConservesMomentum) {
   EXPECT_NEAR((x1.col(0) - x1.col(5)).norm(), (x0.col(0) - x0.col(5)).norm(), 1e-12);
 }
 
+// Guards held_in_place (Fig. 11's configuration that is not advected): under a steady force and
+// torque the body's velocity and spin grow as a free body's would (h n F / m, exactly, the
+// symplectic Euler of step_rigid), while its nodes do not move at all.
+TEST(Rigid, HeldBodyKeepsItsPlaceWhileItsMomentaFollowTheLoads) {
+  RigidParticleType rb =
+      RigidParticleType::solid_of("s", ellipsoid_surface(Vec3(2, 2, 2), 0.5), 1.0);
+  rb.held = true;
+  const double h = 0.5;
+  ParticleSystem sys(1, h);
+  sys.add_particle(sys.add_type(rb), {Vec3(5, 6, 7), Vec3::Zero(), Vec3(0.01, 0, 0), Vec3::Zero()});
+  const Eigen::Matrix3Xd x0 = sys.positions(0);
+  // A force along y on two opposite nodes, unequal, so there is a net force and a torque.
+  NodalForces f{Eigen::Matrix3Xd::Zero(3, x0.cols()), Eigen::Matrix3Xd()};
+  f.force.col(0) = Vec3(0, 2e-3, 0);
+  f.force.col(1) = Vec3(0, 1e-3, 1e-3);
+  const Vec3 F = f.force.rowwise().sum();
+  const int n = 40;
+  for (int k = 0; k < n; ++k) sys.step({f});
+  const Vec3 c(5, 6, 7);
+  const Vec3 T = (x0.col(0) - c).cross(f.force.col(0)) + (x0.col(1) - c).cross(f.force.col(1));
+  EXPECT_EQ((sys.positions(0) - x0).cwiseAbs().maxCoeff(), 0.0);
+  const Vec3 p = sys.linear_momentum(0);
+  EXPECT_LT((p / rb.mass - (Vec3(0.01, 0, 0) + n * h * F / rb.mass)).norm(), 1e-15);
+  // Angular momentum about the (unmoved) centre: n h T, the torque spun it up in place.
+  const Vec3 L = sys.angular_momentum(0) - c.cross(p);
+  EXPECT_LT((L - n * h * T).norm(), 1e-12 * (n * h * T).norm());
+}
+
 // Guards the tethered body of the coupling-stability experiments (an "oscillator"): undamped, it
 // keeps k s^2 / 2 + m v^2 / 2 (Newmark average acceleration conserves a linear oscillator's energy
 // exactly, up to round-off) and oscillates with the discrete frequency 2 atan(omega h / 2) / h; it
