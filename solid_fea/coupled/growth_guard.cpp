@@ -19,8 +19,9 @@ GrowthSettings read_growth_settings(const coupling::CaseTable& s, long rows) {
 namespace {
 
 /// Oscillations below this fraction of the mean energy do not count yet: a stable capsule in
-/// shear rings at up to 7e-4 of its energy (cases/capsule_shear.toml, tank-treading through the
-/// mesh), the unstable sphere of the header passes 1e-2 two windows before it is stopped.
+/// shear rings at up to 3.4e-4 of its energy once deformed (cases/capsule_shear.toml,
+/// tank-treading through the mesh); the unstable sphere of the header is at 3.9e-3 and 9.5e-3
+/// of its energy the two windows before it is stopped (2.6e-2 then).
 constexpr double kFloor = 1e-3;
 
 /// Particle p's rows with step >= from (rows are appended in step order: read from the end).

@@ -13,10 +13,10 @@
 // (the parabola's residual stays at 4-8e-5 there, flat).
 // When that amplitude grows by more than solid.growth_factor from each window to the next for
 // solid.growth_windows windows in a row, and exceeds 1e-3 of the window's mean energy (a stable
-// capsule in shear wobbles at up to 7e-4 of it as it tank-treads), the run stops with exit 3
+// capsule in shear wobbles at up to 3.4e-4 of it as it tank-treads), the run stops with exit 3
 // ("energy growth"), naming the particle, the growth per window and the step. A decaying transient
-// shrinks window to window (the stable inflated sphere: x0.13 per 250 steps); rigid particles have
-// no deformation energy and are skipped. Stateless: it reads the diagnostics rows, which a
+// shrinks window to window (the stable inflated sphere: x0.12-0.13 per 250 steps); rigid particles
+// have no deformation energy and are skipped. Stateless: it reads the diagnostics rows, which a
 // checkpoint keeps.
 #pragma once
 
