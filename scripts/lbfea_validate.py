@@ -291,10 +291,10 @@ def study_points(cases, quick=False, full=False):
                     add_point(pts, stresslet_point(d, ld, studies=["L_over_D"], unbounded=True))
     if "cubic_array_viscosity" in cases:
         if quick:
-            for phi in (0.1, 0.3):
+            for phi in (0.1, 0.3, 0.45):
                 add_point(pts, cubic_point(phi, cell=12, studies=["phi"]))
         else:
-            for phi in (0.05, 0.1, 0.2, 0.3, 0.4, 0.45, 0.47):
+            for phi in (0.05, 0.1, 0.2, 0.3, 0.4, 0.45, 0.47, 0.5):
                 add_point(pts, cubic_point(phi, studies=["phi"]))
             add_point(pts, cubic_point(0.47, contact=False, studies=["contact"]))
             for cell in (12, 20, 30):

@@ -14,7 +14,7 @@ std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& ro
   std::map<long, double> sum;  // step -> sum of S12 over the particles
   struct Shape {
     double D = 0.0, order = 0.0;
-    long n = 0;
+    long n = 0, oriented = 0;
   };
   std::map<long, Shape> shape;  // step -> sums over the closed particles
   for (const ParticleRow& r : rows) {
@@ -22,8 +22,10 @@ std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& ro
     if (r.area <= 0.0) continue;  // an open plate: no enclosed shape
     Shape& s = shape[r.step];
     s.D += r.D;
-    s.order += std::cos(2.0 * r.inclination_deg * M_PI / 180.0);
     ++s.n;
+    if (r.D <= kNoLongAxis) continue;  // a sphere's inclination is its mesh's round-off
+    s.order += std::cos(2.0 * r.inclination_deg * M_PI / 180.0);
+    ++s.oriented;
   }
   const double mu = flow.viscosity, gammadot = flow.shear_rate;
   const double volume = double(flow.nx) * double(flow.ny) * double(flow.nz);
@@ -40,7 +42,8 @@ std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& ro
     if (it != shape.end() && it->second.n > 0) {
       b.particles = it->second.n;
       b.mean_D = it->second.D / double(it->second.n);
-      b.orientation_order = it->second.order / double(it->second.n);
+      b.orientation_order =
+          it->second.oriented > 0 ? it->second.order / double(it->second.oriented) : std::nan("");
     }
     series.push_back(b);
   }

@@ -40,8 +40,10 @@ struct BulkStressRow {
   // oscillator's plate): the mean Taylor deformation D = (L - B)/(L + B) in the flow-shear plane
   // and the in-plane orientation order <cos 2 theta>, theta the inclination of each particle's long
   // axis to the flow (1: all along the flow, -1: all along the shear direction, 0: no order).
-  // A particle without a long axis (a sphere at rest, D = 0) has no inclination: its term is
-  // round-off's, as in the first rows of a capsule run.
+  // A particle without a long axis (D at most kNoLongAxis: a sphere, rigid or at rest) has no
+  // inclination (its "long axis" is its mesh's round-off), so it is left out of the order, which
+  // is NaN (null in the summary) when no particle has one; the cubic array of rigid spheres read
+  // -0.5 before, from the round-off of an exactly isotropic mesh.
   double mean_D = 0.0;
   double orientation_order = 0.0;
   long particles = 0;  ///< closed particles in the means
@@ -54,6 +56,8 @@ struct BlockAverage {
 };
 
 inline constexpr int kBlocks = 8;
+/// Below this Taylor D a particle has no long axis (a capsule at Ca = 0.01 has D of 1e-2).
+inline constexpr double kNoLongAxis = 1e-6;
 
 /// One row per diagnostics step (every particle's row of that step summed). Needs a shear rate.
 std::vector<BulkStressRow> bulk_stress_series(const std::vector<ParticleRow>& rows,

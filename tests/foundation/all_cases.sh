@@ -6,7 +6,7 @@
 # fails if it no longer runs its cases as shipped): running them here too would only repeat about
 # three minutes of CI. They still get the comment check.
 set -u
-checked_elsewhere=(capsule_shear inflated_sphere sphere_stresslet sphere_stresslet_unbounded
+checked_elsewhere=(capsule_shear inflated_sphere sphere_stresslet sphere_stresslet_unbounded cubic_array_viscosity
                    capsule_shear_unbounded stability_plate pair_passing pair_passing_capsules
                    settling_sphere)
 checked_by_suspension=(rbc_suspension_small)

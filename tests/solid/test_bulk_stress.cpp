@@ -72,6 +72,32 @@ TEST(BulkStress, MeanDeformationAndOrientationOrderOverTheClosedParticles) {
   EXPECT_NEAR(series[1].orientation_order, 0.0, 1e-15);
 }
 
+// A particle without a long axis (D at most kNoLongAxis, a sphere: its inclination is its mesh's
+// round-off) is left out of the order but not of the mean D: a capsule at 30 degrees beside a
+// sphere "inclined" at 90 gives 0.5, not (0.5 - 1) / 2; spheres alone give no order (NaN), where
+// the held cubic array of rigid spheres read -0.5 before.
+TEST(BulkStress, ASphereHasNoOrientation) {
+  lbfea::coupling::protocol::FlowScales flow;
+  flow.viscosity = 0.1;
+  flow.shear_rate = 1e-3;
+  flow.nx = flow.ny = flow.nz = 40;
+  auto cell = [](long step, long p, double D, double deg) {
+    ParticleRow r = row(step, p, 0.0);
+    r.area = 100.0;
+    r.D = D;
+    r.inclination_deg = deg;
+    return r;
+  };
+  const std::vector<ParticleRow> rows = {cell(10, 0, 0.1, 30.0), cell(10, 1, 8e-17, 90.0),
+                                         cell(20, 0, 8e-17, 60.0), cell(20, 1, 0.0, 90.0)};
+  const auto series = bulk_stress_series(rows, flow);
+  ASSERT_EQ(series.size(), 2u);
+  EXPECT_EQ(series[0].particles, 2);
+  EXPECT_NEAR(series[0].mean_D, 0.05, 1e-15);
+  EXPECT_NEAR(series[0].orientation_order, 0.5, 1e-15);
+  EXPECT_TRUE(std::isnan(series[1].orientation_order));
+}
+
 // Block averaging: eight blocks of two whose means are 0..7 have mean 3.5 and a standard error of
 // sqrt(var / 8), var = 6 (the sample variance of 0..7); a remainder at the start is left out of
 // the error but kept in the mean; a single sample has no error (NaN).
