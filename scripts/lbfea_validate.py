@@ -217,8 +217,8 @@ def cubic_point(phi, cell=20, studies=(), offset=0.0, contact=None, re_p=0.11):
     where the gap cell - 2 a falls below 1.2 spacings (phi >= 0.45 at cell 20), as the paper's 47 %
     point needs (gap 0.7); `contact` forces it. The shear rate keeps gammadot a^2 / nu at re_p
     (the case file's 0.11 at phi = 0.3; the largest speed, gammadot L / 2, stays below 0.006).
-    Steps: the disturbance is steady to 1e-9 in mu_r by 0.1 cell^2 / nu (measured at cell 20), so
-    max(1000, 0.5 cell^2 / nu) with the last third averaged."""
+    Steps: mu_r is within 2.5e-8 of its final value by 0.4 cell^2 / nu (1000 steps at cell 20,
+    measured over 4000), so max(1000, 0.5 cell^2 / nu) with the last third averaged."""
     a = cell * (3.0 * phi / (4.0 * math.pi)) ** (1.0 / 3.0)
     box = 2 * cell
     gdot = re_p * NU / (a * a)
@@ -452,7 +452,7 @@ def make_record(p, run_dir):
             ex[k] = m[k]
     if p.case == "cubic_array_viscosity":
         try:
-            b = np.genfromtxt(run_dir / "bulk_stress.csv", delimiter=",", names=True)
+            b = np.genfromtxt(run_dir / "solid" / "bulk_stress.csv", delimiter=",", names=True)
             ex["window_drift"] = window_drift(b["step"], b["mu_r"], m.get("average_window"))
             ex["window_spread"] = window_spread(b["step"], b["mu_r"], m.get("average_window"))
         except (OSError, ValueError, KeyError, IndexError):
@@ -681,7 +681,7 @@ def markdown_tables(recs):
                         num(r["wall_seconds"], 3), pct(r["relative_error"])))
                 out.append("")
     out.append("drift: (mean over the second half of the summary's averaging window, the last fifth of the run, "
-               "minus the mean over its first half) / mean, of the checked quantity (Taylor D, vz, S12, Delta R); "
+               "minus the mean over its first half) / mean, of the checked quantity (Taylor D, vz, S12, Delta R, mu_r); "
                "spread: its standard deviation / mean over the window. Re_p = gammadot a^2 / nu; settling "
                "Re = U0 D / nu.")
     return "\n".join(out)

@@ -1,6 +1,7 @@
 #include "solid_fea/coupled/verification.hpp"
 
 #include "solid_fea/coupled/bulk_stress.hpp"
+#include "solid_fea/coupled/cubic_array_reference.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -257,22 +258,32 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
       worst_torque = std::max(worst_torque, I * (r1->omega - r0->omega).norm() / dt / torque_scale);
     }
   }
+  const double phi = double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
   m["value"] = beta.mean;
   m["beta"] = beta.mean;
+  if (const auto ref = cubic_array_beta(phi)) {
+    m["reference"] = ref->beta;
+    m["reference_uncertainty"] = ref->uncertainty;
+    m["relative_error"] = std::abs(beta.mean - ref->beta) / ref->beta;
+  } else {
+    m["reference"] = nullptr;  // outside the reference's 0.005 <= phi <= 0.5
+  }
   m["beta_standard_error"] = beta.standard_error;
   m["spheres"] = N;
   m["radius"] = a;
-  m["volume_fraction"] = double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
+  m["volume_fraction"] = phi;
   m["volume_fraction_mesh"] = mesh_volume / V;
-  m["dilute_limit"] = 1.0 + 2.5 * double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
+  m["dilute_limit"] = 1.0 + 2.5 * phi;
   m["max_force_over_stokes_drag"] = worst_force;
   m["max_net_force_over_stokes_drag"] = worst_net;
   m["max_torque_over_rotlet"] = worst_torque;
   m["max_velocity_error_over_gammadot_a"] = worst_velocity;
   m["max_spin_error_over_half_shear"] = worst_spin;
   m["reference_meaning"] =
-      "beta = mu_r of the held array (force- and torque-free spheres): compare with "
-      "docs/validation/cubic_array_reference.csv (independent Stokes solution); residuals: the "
+      "beta = mu_r of the held array (force- and torque-free spheres) against the independent "
+      "Stokes solution of the periodic cell (FreeFem++, docs/validation/cubic_array_reference.md; "
+      "phi = N (4/3) pi a^3 / V, the nominal radius, which the volume-fitted mesh encloses); "
+      "residuals: the "
       "fluid's |F| / (6 pi mu a gammadot a) at the last row, the window's mean net force m dv/dt "
       "and torque I d(omega)/dt / (8 pi mu a^3 gammadot / 2), |v - u(centre)| / (gammadot a), "
       "|omega + gammadot/2 e_z| / (gammadot / 2)";

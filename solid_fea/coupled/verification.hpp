@@ -9,7 +9,8 @@
 //   pair_passing     2.5  two particles passing in wall-bounded shear: no overlap, the half-turn
 //                         symmetry of their trajectories, the smallest gap and lateral shift
 //   cubic_array      3.5  a simple-cubic array of rigid spheres held in place between held
-//                         Lees-Edwards faces (Fig. 11): beta = mu_r, and how force- and
+//                         Lees-Edwards faces (Fig. 11): beta = mu_r against an independent
+//                         Stokes solution (cubic_array_reference.hpp), and how force- and
 //                         torque-free the spheres are (their velocity and spin against the mean
 //                         flow's, the residual force and torque)
 // Averages are over the summary's window (solid.average_steps). docs/formulas.md gives each
