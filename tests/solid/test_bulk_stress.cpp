@@ -17,6 +17,21 @@ ParticleRow row(long step, long particle, double s12) {
   r.stresslet(0, 1) = r.stresslet(1, 0) = s12;
   return r;
 }
+/// A closed particle's row with a shape: Taylor D and inclination in the shear plane.
+ParticleRow cell(long step, long p, double D, double deg) {
+  ParticleRow r = row(step, p, 0.0);
+  r.area = 100.0;
+  r.D = D;
+  r.inclination_deg = deg;
+  return r;
+}
+lbfea::coupling::protocol::FlowScales box40() {
+  lbfea::coupling::protocol::FlowScales flow;
+  flow.viscosity = 0.1;
+  flow.shear_rate = 1e-3;
+  flow.nx = flow.ny = flow.nz = 40;
+  return flow;
+}
 }  // namespace
 
 // Two particles at two steps: the rows of a step are summed, Sigma_12 = mu gammadot + sum / V and
@@ -47,17 +62,7 @@ TEST(BulkStress, SumsTheParticlesOfAStepAndGivesEinsteinForDiluteSpheres) {
 // <cos 2 theta> = (1 + 0.5) / 2 = 0.75; at the next step, inclined at 45 and -45 degrees,
 // order 0; the open plate's row changes neither.
 TEST(BulkStress, MeanDeformationAndOrientationOrderOverTheClosedParticles) {
-  lbfea::coupling::protocol::FlowScales flow;
-  flow.viscosity = 0.1;
-  flow.shear_rate = 1e-3;
-  flow.nx = flow.ny = flow.nz = 40;
-  auto cell = [](long step, long p, double D, double deg) {
-    ParticleRow r = row(step, p, 0.0);
-    r.area = 100.0;
-    r.D = D;
-    r.inclination_deg = deg;
-    return r;
-  };
+  const auto flow = box40();
   ParticleRow plate = row(10, 2, 0.0);
   plate.D = 0.9;
   plate.inclination_deg = 90.0;
@@ -77,17 +82,7 @@ TEST(BulkStress, MeanDeformationAndOrientationOrderOverTheClosedParticles) {
 // sphere "inclined" at 90 gives 0.5, not (0.5 - 1) / 2; spheres alone give no order (NaN), where
 // the held cubic array of rigid spheres read -0.5 before.
 TEST(BulkStress, ASphereHasNoOrientation) {
-  lbfea::coupling::protocol::FlowScales flow;
-  flow.viscosity = 0.1;
-  flow.shear_rate = 1e-3;
-  flow.nx = flow.ny = flow.nz = 40;
-  auto cell = [](long step, long p, double D, double deg) {
-    ParticleRow r = row(step, p, 0.0);
-    r.area = 100.0;
-    r.D = D;
-    r.inclination_deg = deg;
-    return r;
-  };
+  const auto flow = box40();
   const std::vector<ParticleRow> rows = {cell(10, 0, 0.1, 30.0), cell(10, 1, 8e-17, 90.0),
                                          cell(20, 0, 8e-17, 60.0), cell(20, 1, 0.0, 90.0)};
   const auto series = bulk_stress_series(rows, flow);
