@@ -213,9 +213,53 @@ void check_cubic_array(const Case& c) {
 /// its velocity and spin against those are the check that the steady state was reached, and the
 /// residual force and torque say how far it is. beta is then mu_r = 1 + sum S12 / (mu gammadot V)
 /// (bulk_stress.hpp), block-averaged over the summary's window.
-void evaluate_cubic_array(const StudyInputs& in, json& m) {
+/// How far the held spheres are from the free motion at the end of the summary's window (see
+/// evaluate_cubic_array), each the worst over the spheres, in the scales named.
+struct FreeMotion {
+  double fluid_force = 0.0;  ///< the fluid's |F| at the last row / (6 pi mu a gammadot a)
+  double net_force = 0.0;    ///< the window's mean m dv/dt, same scale
+  double torque = 0.0;       ///< the window's mean I d(omega)/dt / (8 pi mu a^3 gammadot / 2)
+  double velocity = 0.0;     ///< |v - u(centre)| / (gammadot a)
+  double spin = 0.0;         ///< |omega + gammadot/2 e_z| / (gammadot / 2)
+};
+
+FreeMotion free_motion(const StudyInputs& in, double a) {
   const auto& flow = in.flow;
   const double gd = flow.shear_rate, mu = flow.viscosity;
+  const long N = in.scene.size();
+  // A held rigid sphere's angular momentum is I omega, I its inertia about the centre.
+  const double I = in.scene.types.front().rigid->inertia.trace() / 3.0;
+  const double force_scale = 6.0 * M_PI * mu * a * (gd * a);  // Stokes drag at gammadot a
+  const double torque_scale = 8.0 * M_PI * mu * a * a * a * (0.5 * gd);  // spin off by gammadot/2
+  std::vector<const ParticleRow*> first(std::size_t(N), nullptr), last(std::size_t(N), nullptr);
+  for (const ParticleRow& r : in.diagnostics.rows()) {
+    if (r.step < in.average_from || r.particle < 0 || r.particle >= N) continue;
+    const auto p = std::size_t(r.particle);
+    if (!first[p]) first[p] = &r;
+    last[p] = &r;
+  }
+  FreeMotion f;
+  for (long p = 0; p < N; ++p) {
+    const ParticleRow *r0 = first[std::size_t(p)], *r1 = last[std::size_t(p)];
+    if (!r0 || !r1) continue;
+    std::array<double, 3> u{}, w{};
+    coupling::protocol::undisturbed_motion(flow, {r1->centre.x(), r1->centre.y(), r1->centre.z()},
+                                           u, w);
+    f.fluid_force = std::max(f.fluid_force, r1->force.norm() / force_scale);
+    f.velocity = std::max(f.velocity, (r1->velocity - Vec3(u[0], u[1], u[2])).norm() / (gd * a));
+    f.spin = std::max(f.spin, (r1->omega - Vec3(w[0], w[1], w[2])).norm() / (0.5 * gd));
+    if (r1->step > r0->step) {  // the window's mean net force and torque, from the momenta
+      const double dt = double(r1->step - r0->step);
+      f.net_force = std::max(
+          f.net_force, in.scene.mass(p) * (r1->velocity - r0->velocity).norm() / dt / force_scale);
+      f.torque = std::max(f.torque, I * (r1->omega - r0->omega).norm() / dt / torque_scale);
+    }
+  }
+  return f;
+}
+
+void evaluate_cubic_array(const StudyInputs& in, json& m) {
+  const auto& flow = in.flow;
   const double a = first_type(in.c).real("radius");
   const double V = double(flow.nx) * double(flow.ny) * double(flow.nz);
   const long N = in.scene.size();
@@ -226,38 +270,7 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
   for (const BulkStressRow& r : series)
     if (r.step >= in.average_from) mu_r.push_back(r.mu_r);
   const BlockAverage beta = block_average(mu_r, kBlocks);
-  // Each sphere's first and last row in the window: the spin's change over it is the mean torque
-  // (a held rigid sphere's angular momentum is I omega, I its inertia about the centre).
-  const RigidParticleType& T = *in.scene.types.front().rigid;
-  const double I = T.inertia.trace() / 3.0;
-  const double force_scale = 6.0 * M_PI * mu * a * (gd * a);  // Stokes drag at gammadot a
-  const double torque_scale = 8.0 * M_PI * mu * a * a * a * (0.5 * gd);  // spin off by gammadot/2
-  std::vector<const ParticleRow*> first(std::size_t(N), nullptr), last(std::size_t(N), nullptr);
-  for (const ParticleRow& r : in.diagnostics.rows()) {
-    if (r.step < in.average_from || r.particle < 0 || r.particle >= N) continue;
-    const auto p = std::size_t(r.particle);
-    if (!first[p]) first[p] = &r;
-    last[p] = &r;
-  }
-  double worst_force = 0.0, worst_net = 0.0, worst_torque = 0.0, worst_velocity = 0.0,
-         worst_spin = 0.0;
-  for (long p = 0; p < N; ++p) {
-    const ParticleRow *r0 = first[std::size_t(p)], *r1 = last[std::size_t(p)];
-    if (!r0 || !r1) continue;
-    std::array<double, 3> u{}, w{};
-    coupling::protocol::undisturbed_motion(flow, {r1->centre.x(), r1->centre.y(), r1->centre.z()},
-                                           u, w);
-    const Vec3 dv = r1->velocity - Vec3(u[0], u[1], u[2]);
-    worst_force = std::max(worst_force, r1->force.norm() / force_scale);
-    worst_velocity = std::max(worst_velocity, dv.norm() / (gd * a));
-    worst_spin = std::max(worst_spin, (r1->omega - Vec3(w[0], w[1], w[2])).norm() / (0.5 * gd));
-    if (r1->step > r0->step) {  // the window's mean net force and torque, from the momenta
-      const double dt = double(r1->step - r0->step);
-      worst_net = std::max(
-          worst_net, in.scene.mass(p) * (r1->velocity - r0->velocity).norm() / dt / force_scale);
-      worst_torque = std::max(worst_torque, I * (r1->omega - r0->omega).norm() / dt / torque_scale);
-    }
-  }
+  const FreeMotion free = free_motion(in, a);
   const double phi = double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
   m["value"] = beta.mean;
   m["beta"] = beta.mean;
@@ -274,11 +287,11 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
   m["volume_fraction"] = phi;
   m["volume_fraction_mesh"] = mesh_volume / V;
   m["dilute_limit"] = 1.0 + 2.5 * phi;
-  m["max_force_over_stokes_drag"] = worst_force;
-  m["max_net_force_over_stokes_drag"] = worst_net;
-  m["max_torque_over_rotlet"] = worst_torque;
-  m["max_velocity_error_over_gammadot_a"] = worst_velocity;
-  m["max_spin_error_over_half_shear"] = worst_spin;
+  m["max_force_over_stokes_drag"] = free.fluid_force;
+  m["max_net_force_over_stokes_drag"] = free.net_force;
+  m["max_torque_over_rotlet"] = free.torque;
+  m["max_velocity_error_over_gammadot_a"] = free.velocity;
+  m["max_spin_error_over_half_shear"] = free.spin;
   m["reference_meaning"] =
       "beta = mu_r of the held array (force- and torque-free spheres) against the independent "
       "Stokes solution of the periodic cell (FreeFem++, docs/validation/cubic_array_reference.md; "
