@@ -248,10 +248,14 @@ namespace lbfea::solid {
 
 void ContactLoads::save(coupling::checkpoint::State& out) const {
   out.value("solid.contact.figures", fig_);
+  // The forces of the last accepted iterate: the diagnostics row of the checkpoint's step, recorded
+  // again after a restart, holds their moment in its stresslet.
+  save_nodal_forces(out, "solid.contact.forces", forces_);
 }
 
 void ContactLoads::restore(const coupling::checkpoint::Saved& in) {
   fig_ = in.value<Figures>("solid.contact.figures");
+  restore_nodal_forces(in, "solid.contact.forces", forces_);
 }
 
 }  // namespace lbfea::solid

@@ -47,8 +47,8 @@ class ContactLoads {
   /// The near-contact forces of the accepted iterate, spread to the nodes (one per particle).
   const std::vector<NodalForces>& forces() const { return forces_; }
   nlohmann::json report() const;
-  /// The summary's figures so far into a checkpoint, and back (the model itself keeps nothing
-  /// from one step to the next).
+  /// The summary's figures so far and the last accepted forces into a checkpoint, and back (the
+  /// model itself keeps nothing from one step to the next).
   void save(coupling::checkpoint::State& out) const;
   void restore(const coupling::checkpoint::Saved& in);
 

@@ -111,35 +111,46 @@ void Loads::add_gravity(long p, const Eigen::Matrix3Xd& x, NodalForces& f) const
 
 namespace lbfea::solid {
 
-void Loads::save(coupling::checkpoint::State& out) const {
+void save_nodal_forces(coupling::checkpoint::State& out, const std::string& name,
+                       const std::vector<NodalForces>& forces) {
   std::vector<std::int64_t> cols;
   std::vector<double> flat;
-  for (const NodalForces& f : forces_)
+  for (const NodalForces& f : forces)
     for (const Eigen::Matrix3Xd* m : {&f.force, &f.moment}) {
       cols.push_back(m->cols());
       flat.insert(flat.end(), m->data(), m->data() + m->size());
     }
-  out.array("solid.loads.columns", cols);
-  out.array("solid.loads.values", flat);
+  out.array(name + ".columns", cols);
+  out.array(name + ".values", flat);
 }
 
-void Loads::restore(const coupling::checkpoint::Saved& in) {
-  const auto cols = in.array<std::int64_t>("solid.loads.columns");
-  const auto flat = in.array<double>("solid.loads.values");
-  if (cols.size() != 2 * forces_.size())
-    throw coupling::InputError(in.file().string() + ": the checkpoint's loads are of " +
+void restore_nodal_forces(const coupling::checkpoint::Saved& in, const std::string& name,
+                          std::vector<NodalForces>& forces) {
+  const auto cols = in.array<std::int64_t>(name + ".columns");
+  const auto flat = in.array<double>(name + ".values");
+  if (cols.size() != 2 * forces.size())
+    throw coupling::InputError(in.file().string() + ": the checkpoint's " + name + " are of " +
                                std::to_string(cols.size() / 2) + " particles, this case has " +
-                               std::to_string(forces_.size()) + "; restart with its own case");
+                               std::to_string(forces.size()) + "; restart with its own case");
   std::size_t at = 0, k = 0;
-  for (NodalForces& f : forces_)
+  for (NodalForces& f : forces)
     for (Eigen::Matrix3Xd* m : {&f.force, &f.moment}) {
       m->resize(3, Eigen::Index(cols[k++]));
       if (at + std::size_t(m->size()) > flat.size())
-        throw coupling::InputError(in.file().string() + ": the checkpoint's loads are truncated");
+        throw coupling::InputError(in.file().string() + ": the checkpoint's " + name +
+                                   " are truncated");
       std::copy(flat.begin() + std::ptrdiff_t(at),
                 flat.begin() + std::ptrdiff_t(at + std::size_t(m->size())), m->data());
       at += std::size_t(m->size());
     }
+}
+
+void Loads::save(coupling::checkpoint::State& out) const {
+  save_nodal_forces(out, "solid.loads", forces_);
+}
+
+void Loads::restore(const coupling::checkpoint::Saved& in) {
+  restore_nodal_forces(in, "solid.loads", forces_);
 }
 
 }  // namespace lbfea::solid

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <span>
+#include <string>
 #include <vector>
 
 #include "coupling_protocol/checkpoint/checkpoint.hpp"
@@ -33,6 +34,13 @@ LoadSettings read_load_settings(const coupling::CaseTable& solid);
 /// Weights w_i over the nodes x (sum 1, first moment about c zero): a force spread with them acts
 /// at c with no torque. Least-norm among w_i = a + b . (x_i - c).
 std::vector<double> centred_weights(const Eigen::Matrix3Xd& x, const Vec3& c);
+
+/// Per-particle nodal forces into a checkpoint under `name` (.columns, .values), and back into
+/// `forces` (sized to the case's particles; InputError naming the file when they do not match).
+void save_nodal_forces(coupling::checkpoint::State& out, const std::string& name,
+                       const std::vector<NodalForces>& forces);
+void restore_nodal_forces(const coupling::checkpoint::Saved& in, const std::string& name,
+                          std::vector<NodalForces>& forces);
 
 class Loads {
  public:
