@@ -18,6 +18,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -203,21 +204,21 @@ std::pair<fs::path, fs::path> plan_restart(const Case& c, const std::string& res
   return pair;
 }
 
-}  // namespace
-
-int run_coupled(int argc, char** argv) {
-  const std::string verb = argv[1];
-  CLI::App app{"lbfea: run a coupled fluid-solid case", "lbfea " + verb};
+/// The command line of `lbfea run` / `lbfea check`: the case, the overrides, the solvers and the
+/// arguments both solvers get.
+struct Invocation {
+  std::string verb;
   coupling::detail::CommonOptions o;
-  coupling::detail::add_common_options(app, o);
+  fs::path fluid_bin, solid_bin;
+  std::vector<std::string> common;  ///< --case, --set ..., --steps for both solvers
+};
+
+/// Parses argv into `inv`; an exit code when the parse ends the command (help, a bad option).
+std::optional<int> parse_invocation(int argc, char** argv, Invocation& inv) {
+  inv.verb = argv[1];
+  CLI::App app{"lbfea: run a coupled fluid-solid case", "lbfea " + inv.verb};
+  coupling::detail::add_common_options(app, inv.o);
   std::string fluid_exe, solid_exe;
-  std::string& case_path = o.case_path;
-  std::string& out = o.out;
-  std::string& restart = o.restart;
-  std::vector<std::string>& overrides = o.overrides;
-  long& steps = o.steps;
-  bool& quiet = o.quiet;
-  bool& record = o.record;
   app.add_option("--fluid-exe", fluid_exe,
                  "fluid solver executable (default: $LBFEA_FLUID_EXE or lbfea-fluid beside lbfea)");
   app.add_option("--solid-exe", solid_exe,
@@ -227,57 +228,61 @@ int run_coupled(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitInput;
   }
-  const fs::path fluid_bin = solver_path(fluid_exe, "LBFEA_FLUID_EXE", "lbfea-fluid");
-  const fs::path solid_bin = solver_path(solid_exe, "LBFEA_SOLID_EXE", "lbfea-solid");
-
-  std::vector<std::string> common{"--case", case_path};
-  for (const auto& o : overrides) common.insert(common.end(), {"--set", o});
-  if (steps >= 0) {
-    common.insert(common.end(), {"--steps", std::to_string(steps)});
-    overrides.push_back("run.steps=" + std::to_string(steps));
+  inv.fluid_bin = solver_path(fluid_exe, "LBFEA_FLUID_EXE", "lbfea-fluid");
+  inv.solid_bin = solver_path(solid_exe, "LBFEA_SOLID_EXE", "lbfea-solid");
+  inv.common = {"--case", inv.o.case_path};
+  for (const auto& o : inv.o.overrides) inv.common.insert(inv.common.end(), {"--set", o});
+  if (inv.o.steps >= 0) {
+    inv.common.insert(inv.common.end(), {"--steps", std::to_string(inv.o.steps)});
+    inv.o.overrides.push_back("run.steps=" + std::to_string(inv.o.steps));
   }
+  return std::nullopt;
+}
 
-  // Validate everything before anything runs: ours here, the solvers' sections by the solvers.
+/// The case as the orchestrator reads it, and the checkpoints a --restart resumes from.
+struct CheckedCase {
+  Case c;
+  std::pair<fs::path, fs::path> restart_from;  ///< fluid's, solid's
+};
+
+/// Validates everything before anything runs: the orchestrator's sections here, the solvers'
+/// sections (and their checkpoints on --restart) by the solvers' --check. An exit code on failure.
+std::variant<CheckedCase, int> check_case(Invocation& inv) {
   Schema schema = Schema::with_common_sections();
   protocol::add_coupling_section(schema);
   contact::add_contact_section(schema);
   schema.foreign("fluid").foreign("solid");
-  std::optional<Case> c;
-  std::pair<fs::path, fs::path> restart_from;
+  std::optional<CheckedCase> checked;
   try {
-    c = Case::load(case_path, schema, overrides);
-    protocol::check_coupling(*c);
-    c->annotate("units", units::flow_report(*c));  // the fluid's --check applies max_mach
-    if (!restart.empty()) restart_from = plan_restart(*c, restart, out, record);
+    Case c = Case::load(inv.o.case_path, schema, inv.o.overrides);
+    protocol::check_coupling(c);
+    c.annotate("units", units::flow_report(c));  // the fluid's --check applies max_mach
+    std::pair<fs::path, fs::path> from;
+    if (!inv.o.restart.empty()) from = plan_restart(c, inv.o.restart, inv.o.out, inv.o.record);
+    checked.emplace(CheckedCase{std::move(c), from});
   } catch (const InputError& e) {
     std::cerr << e.what() << '\n';
     return kExitInput;
   }
   for (const bool fluid : {true, false}) {
-    auto args = common;
+    auto args = inv.common;
     args.push_back("--check");
-    if (!restart.empty())  // each solver checks its checkpoint before anything is written
+    if (!inv.o.restart.empty())  // each solver checks its checkpoint before anything is written
       args.insert(args.end(),
-                  {"--restart", (fluid ? restart_from.first : restart_from.second).string()});
-    int code = wait_exit(spawn(fluid ? fluid_bin : solid_bin, args, nullptr));
+                  {"--restart",
+                   (fluid ? checked->restart_from.first : checked->restart_from.second).string()});
+    const int code = wait_exit(spawn(fluid ? inv.fluid_bin : inv.solid_bin, args, nullptr));
     if (code != kExitOk) return code == kExitInput ? kExitInput : kExitError;
   }
-  if (verb == "check") return kExitOk;
+  return std::move(*checked);
+}
 
-  std::optional<RunFolder> folder;
-  try {
-    folder.emplace(*c, out.empty() ? std::optional<fs::path>() : std::optional<fs::path>(out),
-                   "lbfea");
-  } catch (const std::exception& e) {
-    std::cerr << "lbfea: " << e.what() << '\n';
-    return kExitInput;
-  }
-  const fs::path dir = folder->dir();
-  Log& log = folder->log();
+/// The shared-memory channel for the two solvers, its slots sized from the case (InputError-free:
+/// a failure to create it is the machine's, exit kExitError with the reason on stderr).
+std::optional<channel::Segment> open_channel(const Case& c, Log& log) {
   for (const auto& name : channel::remove_stale_segments())
     log.info("removed stale shared-memory segment /dev/shm/" + name + " of a run that is gone");
-
-  const protocol::CouplingConfig cfg = protocol::read_coupling(*c);
+  const protocol::CouplingConfig cfg = protocol::read_coupling(c);
   // Slots: from the synthetic scene, or coupling.slot_mib; a real scene's surface is known to the
   // solid only, so it gets the default size, and a message that does not fit names
   // coupling.slot_mib.
@@ -293,47 +298,60 @@ int run_coupled(int argc, char** argv) {
                                          protocol::scene_hash(cfg)));
   } catch (const std::exception& e) {
     std::cerr << "lbfea: " << e.what() << '\n';
-    return kExitError;
+    return std::nullopt;
   }
   log.info("channel /dev/shm/" + seg->name() + " (" +
            std::to_string((fluid_bytes + solid_bytes) >> 10) + " KiB)");
+  return seg;
+}
 
-  std::signal(SIGINT, on_orchestrator_signal);
-  std::signal(SIGTERM, on_orchestrator_signal);
-  std::signal(SIGPIPE, SIG_IGN);
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Child> kids(2);
-  kids[0].role = Role::Fluid;
-  kids[0].program = "lbfea-fluid";
-  kids[1].role = Role::Solid;
-  kids[1].program = "lbfea-solid";
-  std::string start_error;
-  for (auto& k : kids) {
+/// The two solver processes and what became of them.
+struct Solvers {
+  std::vector<Child> kids;
+  std::string start_error;  ///< set when one could not be started
+  Child* first_failed = nullptr;
+};
+
+/// Starts both solvers on the channel, each writing into its part of the run folder `dir`.
+Solvers start_solvers(const Invocation& inv, const CheckedCase& cc, const fs::path& dir,
+                      channel::Segment& seg) {
+  Solvers s;
+  s.kids.resize(2);
+  s.kids[0].role = Role::Fluid;
+  s.kids[0].program = "lbfea-fluid";
+  s.kids[1].role = Role::Solid;
+  s.kids[1].program = "lbfea-solid";
+  for (auto& k : s.kids) {
     const bool fluid = k.role == Role::Fluid;
-    auto args = common;
+    auto args = inv.common;
     args.insert(args.end(),
-                {"--channel", seg->name(), "--out", (dir / (fluid ? "fluid" : "solid")).string()});
+                {"--channel", seg.name(), "--out", (dir / (fluid ? "fluid" : "solid")).string()});
     // The solid prints the status line: it knows the particles' key metric (D, speed).
-    if (quiet || fluid) args.push_back("--quiet");
-    if (record && !fluid) args.push_back("--record");
-    if (!restart.empty())
+    if (inv.o.quiet || fluid) args.push_back("--quiet");
+    if (inv.o.record && !fluid) args.push_back("--record");
+    if (!inv.o.restart.empty())
       args.insert(args.end(),
-                  {"--restart", (fluid ? restart_from.first : restart_from.second).string()});
+                  {"--restart", (fluid ? cc.restart_from.first : cc.restart_from.second).string()});
     try {
-      k.pid = spawn(fluid ? fluid_bin : solid_bin, args, &k.err_fd);
+      k.pid = spawn(fluid ? inv.fluid_bin : inv.solid_bin, args, &k.err_fd);
       k.running = true;
-      seg->set_pid(k.role, static_cast<int>(k.pid));
+      seg.set_pid(k.role, static_cast<int>(k.pid));
     } catch (const std::exception& e) {
-      start_error = e.what();
+      s.start_error = e.what();
     }
   }
+  return s;
+}
 
-  // Supervise: relay stderr, reap, and on the first failure abort the channel and end the survivor.
+/// Relays the solvers' stderr and reaps them until both have gone. On the first failure it aborts
+/// the channel and ends the survivor after a grace period; a first interrupt asks both for a
+/// checkpoint and a stop, a second aborts.
+void supervise(Solvers& s, channel::Segment& seg, Log& log) {
+  std::vector<Child>& kids = s.kids;
   int requests = 0;
   std::optional<std::chrono::steady_clock::time_point> kill_at;
-  Child* first_failed = nullptr;
-  if (!start_error.empty()) {
-    seg->raise_abort("the orchestrator could not start both solvers: " + start_error);
+  if (!s.start_error.empty()) {
+    seg.raise_abort("the orchestrator could not start both solvers: " + s.start_error);
     kill_at = std::chrono::steady_clock::now();
   }
   while (kids[0].running || kids[1].running) {
@@ -349,10 +367,10 @@ int run_coupled(int argc, char** argv) {
         log.info(
             "interrupted: asking both solvers to checkpoint at the same step and stop (again to "
             "abort)");
-        seg->add_request(protocol::kStop | protocol::kCheckpoint);
-        seg->wake_all();
+        seg.add_request(protocol::kStop | protocol::kCheckpoint);
+        seg.wake_all();
       } else {
-        seg->raise_abort("interrupted twice: aborting without a checkpoint");
+        seg.raise_abort("interrupted twice: aborting without a checkpoint");
         kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(2);
       }
     }
@@ -364,10 +382,10 @@ int run_coupled(int argc, char** argv) {
       k.status = st;
       k.exited_at = std::chrono::steady_clock::now();
       const bool ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
-      if (!ok && first_failed == nullptr) {
-        first_failed = &k;
-        seg->raise_abort("the " + std::string(protocol::to_string(k.role)) + " solver ended (" +
-                         describe(st) + ")");
+      if (!ok && s.first_failed == nullptr) {
+        s.first_failed = &k;
+        seg.raise_abort("the " + std::string(protocol::to_string(k.role)) + " solver ended (" +
+                        describe(st) + ")");
         kill_at = std::chrono::steady_clock::now() + std::chrono::seconds(3);
       }
     }
@@ -381,96 +399,140 @@ int run_coupled(int argc, char** argv) {
         }
   }
   for (auto& k : kids) pump(k, true);
+}
+
+/// Who failed, judged once both have gone (the order in which they are reaped is a race): a
+/// solver that died or exited with its own error (not a peer failure, not killed by us) is the
+/// culprit, the earliest such; otherwise one we had to kill after the abort hung; otherwise (both
+/// report each other, e.g. a handshake mismatch) the first to go. Returns the exit code and adds
+/// status, failed and message to `summary`; prints the culprit's last stderr lines.
+int judge_failure(Solvers& s, nlohmann::json& summary, Log& log) {
+  auto own_failure = [](const Child& k) {
+    if (k.killed_by_us) return false;
+    if (WIFSIGNALED(k.status)) return true;
+    return WIFEXITED(k.status) && WEXITSTATUS(k.status) != kExitOk &&
+           WEXITSTATUS(k.status) != kExitPeer;
+  };
+  std::vector<Child*> by_exit{&s.kids[0], &s.kids[1]};
+  std::sort(by_exit.begin(), by_exit.end(),
+            [](const Child* a, const Child* b) { return a->exited_at < b->exited_at; });
+  Child* culprit = nullptr;
+  std::string why;
+  int code = kExitOk;
+  for (Child* k : by_exit)
+    if (culprit == nullptr && k->pid > 0 && own_failure(*k)) culprit = k;
+  if (culprit != nullptr) {
+    why = culprit->program + " failed (" + describe(culprit->status) + ")";
+    code = WIFEXITED(culprit->status) ? WEXITSTATUS(culprit->status) : kExitPeer;
+  } else if (s.first_failed != nullptr) {
+    Child& other = s.kids[s.first_failed == &s.kids[0] ? 1 : 0];
+    if (other.killed_by_us) {
+      culprit = &other;
+      why = other.program + " stopped answering (hung or stopped) and was ended; " +
+            s.first_failed->program + " reported it (" + describe(s.first_failed->status) + ")";
+    } else {
+      culprit = s.first_failed;
+      why = culprit->program + " failed (" + describe(culprit->status) + ")";
+    }
+    code = kExitPeer;
+  } else {
+    why = s.start_error;
+  }
+  if (code == kExitOk) code = kExitPeer;
+  summary["status"] = code == kExitInput      ? "input_error"
+                      : code == kExitUnstable ? "unstable"
+                      : code == kExitPeer     ? "peer_failure"
+                                              : "error";
+  std::cerr << "lbfea: " << why << '\n';
+  if (culprit != nullptr) {
+    summary["failed"] = culprit->program;
+    std::cerr << "lbfea: last lines of " << culprit->program << "'s stderr:\n";
+    for (const auto& l : culprit->tail) std::cerr << "  | " << l << '\n';
+    if (culprit->tail.empty()) std::cerr << "  | (nothing)\n";
+  }
+  summary["message"] = why;
+  log.info("error: " + why);
+  return code;
+}
+
+/// The run's summary.json: both solvers' metrics, the steps both completed, the status.
+nlohmann::json gather_summary(const Case& c, const fs::path& dir, double wall) {
+  nlohmann::json summary;
+  summary["case"] = c.name();
+  summary["wall_seconds"] = wall;
+  summary["metrics"] = nlohmann::json::object();
+  long done_steps = -1;
+  summary["status"] = "ok";
+  for (const Role role : {Role::Fluid, Role::Solid}) {
+    auto j = read_json(dir / protocol::to_string(role) / "summary.json");
+    if (!j) continue;
+    summary["metrics"][protocol::to_string(role)] = (*j)["metrics"];
+    const long s = j->value("steps", 0L);
+    done_steps = done_steps < 0 ? s : std::min(done_steps, s);
+    if (j->value("status", "") == "interrupted") summary["status"] = "interrupted";
+  }
+  summary["steps"] = std::max(done_steps, 0L);
+  return summary;
+}
+
+/// The recording (head and blocks) moves to the run folder, also after a failure: the blocks
+/// completed before it stay readable.
+void move_recording(const fs::path& dir, Log& log) {
+  if (!fs::exists(dir / "solid" / "coupling.h5")) return;
+  std::error_code ec;
+  fs::rename(dir / "solid" / "coupling.h5", dir / "coupling.h5", ec);
+  if (fs::exists(dir / "solid" / "coupling.blocks")) {
+    fs::remove_all(dir / "coupling.blocks", ec);
+    fs::rename(dir / "solid" / "coupling.blocks", dir / "coupling.blocks", ec);
+  }
+  if (ec) log.info("could not move the recording to " + dir.string() + ": " + ec.message());
+}
+
+}  // namespace
+
+int run_coupled(int argc, char** argv) {
+  Invocation inv;
+  if (const auto code = parse_invocation(argc, argv, inv)) return *code;
+  auto checked = check_case(inv);
+  if (const int* code = std::get_if<int>(&checked)) return *code;
+  const CheckedCase& cc = std::get<CheckedCase>(checked);
+  if (inv.verb == "check") return kExitOk;
+
+  std::optional<RunFolder> folder;
+  try {
+    folder.emplace(cc.c, inv.o.out.empty() ? std::optional<fs::path>() : fs::path(inv.o.out),
+                   "lbfea");
+  } catch (const std::exception& e) {
+    std::cerr << "lbfea: " << e.what() << '\n';
+    return kExitInput;
+  }
+  const fs::path dir = folder->dir();
+  Log& log = folder->log();
+  std::optional<channel::Segment> seg = open_channel(cc.c, log);
+  if (!seg) return kExitError;
+
+  std::signal(SIGINT, on_orchestrator_signal);
+  std::signal(SIGTERM, on_orchestrator_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  const auto t0 = std::chrono::steady_clock::now();
+  Solvers solvers = start_solvers(inv, cc, dir, *seg);
+  supervise(solvers, *seg, log);
   seg->remove();
   seg.reset();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  // Outcome.
-  nlohmann::json summary;
-  summary["case"] = c->name();
-  summary["wall_seconds"] = wall;
-  summary["metrics"] = nlohmann::json::object();
-  long done_steps = -1;
-  std::string status = "ok";
-  for (auto& k : kids) {
-    auto j = read_json(dir / protocol::to_string(k.role) / "summary.json");
-    if (!j) continue;
-    summary["metrics"][protocol::to_string(k.role)] = (*j)["metrics"];
-    long s = j->value("steps", 0L);
-    done_steps = done_steps < 0 ? s : std::min(done_steps, s);
-    if (j->value("status", "") == "interrupted") status = "interrupted";
-  }
-  summary["steps"] = std::max(done_steps, 0L);
+  nlohmann::json summary = gather_summary(cc.c, dir, wall);
   int code = kExitOk;
-  if (!start_error.empty() || first_failed != nullptr) {
-    // Who failed, judged once both have gone (the order in which they are reaped is a race): a
-    // solver that died or exited with its own error (not a peer failure, not killed by us) is the
-    // culprit, the earliest such; otherwise one we had to kill after the abort hung; otherwise
-    // (both report each other, e.g. a handshake mismatch) the first to go.
-    auto own_failure = [](const Child& k) {
-      if (k.killed_by_us) return false;
-      if (WIFSIGNALED(k.status)) return true;
-      return WIFEXITED(k.status) && WEXITSTATUS(k.status) != kExitOk &&
-             WEXITSTATUS(k.status) != kExitPeer;
-    };
-    std::vector<Child*> by_exit{&kids[0], &kids[1]};
-    std::sort(by_exit.begin(), by_exit.end(),
-              [](const Child* a, const Child* b) { return a->exited_at < b->exited_at; });
-    Child* culprit = nullptr;
-    std::string why;
-    for (Child* k : by_exit)
-      if (culprit == nullptr && k->pid > 0 && own_failure(*k)) culprit = k;
-    if (culprit != nullptr) {
-      why = culprit->program + " failed (" + describe(culprit->status) + ")";
-      code = WIFEXITED(culprit->status) ? WEXITSTATUS(culprit->status) : kExitPeer;
-    } else if (first_failed != nullptr) {
-      Child& other = kids[first_failed == &kids[0] ? 1 : 0];
-      if (other.killed_by_us) {
-        culprit = &other;
-        why = other.program + " stopped answering (hung or stopped) and was ended; " +
-              first_failed->program + " reported it (" + describe(first_failed->status) + ")";
-      } else {
-        culprit = first_failed;
-        why = culprit->program + " failed (" + describe(culprit->status) + ")";
-      }
-      code = kExitPeer;
-    } else {
-      why = start_error;
-    }
-    if (code == kExitOk) code = kExitPeer;
-    status = code == kExitInput      ? "input_error"
-             : code == kExitUnstable ? "unstable"
-             : code == kExitPeer     ? "peer_failure"
-                                     : "error";
-    std::cerr << "lbfea: " << why << '\n';
-    if (culprit != nullptr) {
-      summary["failed"] = culprit->program;
-      std::cerr << "lbfea: last lines of " << culprit->program << "'s stderr:\n";
-      for (const auto& l : culprit->tail) std::cerr << "  | " << l << '\n';
-      if (culprit->tail.empty()) std::cerr << "  | (nothing)\n";
-    }
-    summary["message"] = why;
-    log.info("error: " + why);
-  }
-  summary["status"] = status;
-  // The recording (head and blocks) moves to the run folder, also after a failure: the blocks
-  // completed before it stay readable.
-  if (record && fs::exists(dir / "solid" / "coupling.h5")) {
-    std::error_code ec;
-    fs::rename(dir / "solid" / "coupling.h5", dir / "coupling.h5", ec);
-    if (fs::exists(dir / "solid" / "coupling.blocks")) {
-      fs::remove_all(dir / "coupling.blocks", ec);
-      fs::rename(dir / "solid" / "coupling.blocks", dir / "coupling.blocks", ec);
-    }
-    if (ec) log.info("could not move the recording to " + dir.string() + ": " + ec.message());
-  }
+  if (!solvers.start_error.empty() || solvers.first_failed != nullptr)
+    code = judge_failure(solvers, summary, log);
+  if (inv.o.record) move_recording(dir, log);
   try {
     combine_resolved(dir);
     write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   } catch (const std::exception& e) {
     std::cerr << "lbfea: could not write " << (dir / "summary.json") << ": " << e.what() << '\n';
   }
-  log.info("status " + status + "; results in " + dir.string());
+  log.info("status " + summary["status"].get<std::string>() + "; results in " + dir.string());
   return code;
 }
 
