@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -113,247 +114,339 @@ void report_periodic_drag(const FluidSetup& setup, const DragInputs& in, nlohman
   m["hydrodynamic_radius_minus_mesh_radius"] = ah - a;
 }
 
-}  // namespace
-
-coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
-  const FluidSetup setup = read_fluid_case(ctx.c);
-  const std::vector<ParticleSetup> parts = read_particles(ctx.c);
+/// The case's solver, on setup.threads threads when it names them.
+std::unique_ptr<FluidSolver> create_solver(const FluidSetup& setup) {
   if (setup.threads > 0) omp_set_num_threads(setup.threads);
-  auto solver = FluidSolver::create(setup.params, setup.precision);
-  const Grid& g = setup.params.grid;
-  const double volume = double(g.interior_nodes());
+  return FluidSolver::create(setup.params, setup.precision);
+}
 
+std::vector<ParticleSpec> specs_of(const std::vector<ParticleSetup>& parts) {
   std::vector<ParticleSpec> specs;
+  for (const auto& p : parts) specs.push_back(p.spec);
+  return specs;
+}
+
+std::vector<PrescribedParticle> motions_of(const std::vector<ParticleSetup>& parts) {
   std::vector<PrescribedParticle> moving;
-  for (const auto& p : parts) {
-    specs.push_back(p.spec);
+  for (const auto& p : parts)
     moving.emplace_back(sphere_mesh(p), p.centre, p.prescribed ? p.velocity : Vec{0, 0, 0},
                         p.prescribed ? p.angular_velocity : Vec{0, 0, 0});
-  }
-  bool any_moves = false;
-  for (const auto& m : moving) any_moves = any_moves || m.moves();
-  ParticleBoundary boundary(setup.params, specs);
-  PrescribedContact contact(ctx.c, setup.params, parts, moving);
-  boundary.allow_close_surfaces(contact.enabled());
-  std::optional<ApproachCheck> approach;
-  if (setup.analytic == "approaching_spheres" || setup.analytic == "sphere_wall_approach")
-    approach.emplace(setup.analytic, parts, coupling::units::dynamic_viscosity(setup.params.tau),
-                     double(g.ny),
-                     coupling::contact::read_contact(ctx.c).cutoff_over_radius * parts[0].radius);
-  std::vector<SurfaceState> surfaces;
-  for (auto& m : moving) surfaces.push_back(m.at(0.0));
-  const BoundaryUpdate first = boundary.update(*solver, surfaces);
+  return moving;
+}
 
-  // Initial state: the case's initial field; membrane interiors at their interior_density.
-  std::vector<double> rho_inside(std::size_t(g.interior_nodes()), 0.0);
-  for (std::size_t p = 0; p < parts.size(); ++p)
-    if (parts[p].spec.kind == ParticleKind::Membrane)
-      for (std::int64_t k : boundary.enclosed(p))
-        rho_inside[std::size_t(k)] = parts[p].interior_density;
-  const InitialField base = setup.initial_field();
-  solver->initialize([&](int x, int y, int z) {
+/// A fluid run with prescribed particles: the solver and the particles' boundary, stepped one
+/// lattice step at a time, and the figures the summary reports (loads averaged over the last
+/// window, the superficial momentum, the links and enclosed nodes over the run).
+class PrescribedRun {
+ public:
+  explicit PrescribedRun(coupling::RunContext& ctx);
+  long steps() const { return steps_; }
+  /// One lattice step t -> t + 1: the surfaces moved, the step, the loads and the samples.
+  void step(long t);
+  /// The last output and the summary's metrics.
+  coupling::RunResult finish(const std::string& status);
+
+ private:
+  struct Sum {
+    Vec force{0, 0, 0}, torque{0, 0, 0};
+    long n = 0;
+  };
+  void initialize_fluid();
+  void write_particles(long step);
+  void check();
+  void track(const BoundaryUpdate& u);
+  void take_loads(long t);
+  nlohmann::json particle_report(std::size_t p, const Vec& fmean, double& enclosed_dev) const;
+  void report_analytic(nlohmann::json& m, const std::vector<Vec>& fmean, const Vec& U,
+                       double fluid_mass) const;
+
+  coupling::RunContext& ctx_;
+  const FluidSetup setup_;
+  const std::vector<ParticleSetup> parts_;
+  std::unique_ptr<FluidSolver> solver_;
+  const Grid g_;
+  const double volume_;
+  std::vector<PrescribedParticle> moving_;
+  bool any_moves_ = false;
+  ParticleBoundary boundary_;
+  PrescribedContact contact_;
+  std::optional<ApproachCheck> approach_;
+  std::vector<SurfaceState> surfaces_;
+  BoundaryUpdate first_;
+  FieldOutput out_;
+  ParticleOutput pout_;
+  long interval_ = 0, steps_ = 0, check_every_ = 0, window_start_ = 0, sample_every_ = 1;
+  std::vector<std::vector<double>> nodal_;
+  Diagnostics d0_, d_;
+  std::vector<Sum> mean_;
+  std::vector<ParticleLoad> last_;
+  std::vector<nlohmann::json> history_;
+  Vec momentum_sum_{0, 0, 0};
+  double mass_sum_ = 0.0;
+  long momentum_samples_ = 0;
+  std::int64_t unmatched_ = 0, links_min_ = 0, links_max_ = 0;
+  // Enclosed (inside-flagged) nodes per particle, every step: one lattice node per unit volume, so
+  // the count follows the mesh volume up to the lattice-point discrepancy of the shape.
+  std::vector<std::int64_t> enclosed_min_, enclosed_max_;
+  double step_seconds_ = 0.0;
+};
+
+PrescribedRun::PrescribedRun(coupling::RunContext& ctx)
+    : ctx_(ctx),
+      setup_(read_fluid_case(ctx.c)),
+      parts_(read_particles(ctx.c)),
+      solver_(create_solver(setup_)),
+      g_(setup_.params.grid),
+      volume_(double(g_.interior_nodes())),
+      moving_(motions_of(parts_)),
+      boundary_(setup_.params, specs_of(parts_)),
+      contact_(ctx.c, setup_.params, parts_, moving_),
+      out_(ctx.folder.dir()),
+      pout_(ctx.folder.dir()) {
+  for (const auto& m : moving_) any_moves_ = any_moves_ || m.moves();
+  boundary_.allow_close_surfaces(contact_.enabled());
+  if (setup_.analytic == "approaching_spheres" || setup_.analytic == "sphere_wall_approach")
+    approach_.emplace(setup_.analytic, parts_,
+                      coupling::units::dynamic_viscosity(setup_.params.tau), double(g_.ny),
+                      coupling::contact::read_contact(ctx.c).cutoff_over_radius * parts_[0].radius);
+  for (auto& m : moving_) surfaces_.push_back(m.at(0.0));
+  first_ = boundary_.update(*solver_, surfaces_);
+  initialize_fluid();
+
+  interval_ = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
+  steps_ = ctx.steps;
+  check_every_ = setup_.check_interval;
+  const long window = std::max(1L, ctx.c.table("fluid").integer("force_average_steps") > 0
+                                       ? long(ctx.c.table("fluid").integer("force_average_steps"))
+                                       : steps_ / 10);
+  window_start_ = std::max(0L, steps_ - window);
+  sample_every_ = std::max(1L, window / 50);
+  ctx.folder.log().info("fluid " + std::to_string(g_.nx) + "x" + std::to_string(g_.ny) + "x" +
+                        std::to_string(g_.nz) + " with " + std::to_string(parts_.size()) +
+                        " particle(s), " + std::to_string(first_.links) + " links, " +
+                        std::to_string(omp_get_max_threads()) + " threads");
+
+  nodal_.resize(parts_.size());
+  d0_ = solver_->diagnose();
+  d_ = d0_;
+  check();
+  if (interval_ > 0) {
+    out_.write(*solver_);
+    write_particles(0);
+  }
+  mean_.resize(parts_.size());
+  last_.resize(parts_.size());
+  history_.assign(parts_.size(), nlohmann::json::array());
+  unmatched_ = first_.unmatched;
+  links_min_ = links_max_ = first_.links;
+  enclosed_min_.resize(parts_.size());
+  enclosed_max_.resize(parts_.size());
+  for (std::size_t p = 0; p < parts_.size(); ++p)
+    enclosed_min_[p] = enclosed_max_[p] = std::int64_t(boundary_.enclosed(p).size());
+}
+
+/// The case's initial field; membrane interiors at their interior_density.
+void PrescribedRun::initialize_fluid() {
+  std::vector<double> rho_inside(std::size_t(g_.interior_nodes()), 0.0);
+  for (std::size_t p = 0; p < parts_.size(); ++p)
+    if (parts_[p].spec.kind == ParticleKind::Membrane)
+      for (std::int64_t k : boundary_.enclosed(p))
+        rho_inside[std::size_t(k)] = parts_[p].interior_density;
+  const InitialField base = setup_.initial_field();
+  const Grid g = g_;
+  solver_->initialize([&](int x, int y, int z) {
     NodeState s = base(x, y, z);
     const double r = rho_inside[std::size_t(x + std::int64_t(g.nx) * (y + std::int64_t(g.ny) * z))];
     if (r > 0.0) s.rho = r;
     return s;
   });
+}
 
-  FieldOutput out(ctx.folder.dir());
-  ParticleOutput pout(ctx.folder.dir());
-  const long interval = ctx.c.has("output") ? ctx.c.table("output").integer("interval") : 0;
-  const long steps = ctx.steps, check_every = setup.check_interval;
-  const long window = std::max(1L, ctx.c.table("fluid").integer("force_average_steps") > 0
-                                       ? long(ctx.c.table("fluid").integer("force_average_steps"))
-                                       : steps / 10);
-  const long window_start = std::max(0L, steps - window);
-  ctx.folder.log().info("fluid " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
-                        std::to_string(g.nz) + " with " + std::to_string(parts.size()) +
-                        " particle(s), " + std::to_string(first.links) + " links, " +
-                        std::to_string(omp_get_max_threads()) + " threads");
+void PrescribedRun::write_particles(long step) {
+  for (std::size_t p = 0; p < parts_.size(); ++p)
+    boundary_.nodal_forces(*solver_, p, surfaces_[p], Spreading::Linear, 0.0, nodal_[p]);
+  pout_.write(step, surfaces_, nodal_);
+}
 
-  std::vector<std::vector<double>> nodal(parts.size());
-  auto write_particles = [&](long step) {
-    for (std::size_t p = 0; p < parts.size(); ++p)
-      boundary.nodal_forces(*solver, p, surfaces[p], Spreading::Linear, 0.0, nodal[p]);
-    pout.write(step, surfaces, nodal);
-  };
+void PrescribedRun::check() {
+  d_ = solver_->diagnose();
+  check_stability(
+      d_,
+      {boundary_.expected_mass(d0_.mass), d0_.mass,
+       "fluid mass off its bookkeeping (initial + refilled - covered + moved by the links)"},
+      setup_, *solver_, out_, ctx_.folder.log());
+}
 
-  const Diagnostics d0 = solver->diagnose();
-  Diagnostics d = d0;
-  auto check = [&] {
-    d = solver->diagnose();
-    check_stability(
-        d,
-        {boundary.expected_mass(d0.mass), d0.mass,
-         "fluid mass off its bookkeeping (initial + refilled - covered + moved by the links)"},
-        setup, *solver, out, ctx.folder.log());
-  };
-  check();
-  if (interval > 0) {
-    out.write(*solver);
-    write_particles(0);
+void PrescribedRun::track(const BoundaryUpdate& u) {
+  unmatched_ += u.unmatched;
+  links_min_ = std::min(links_min_, u.links);
+  links_max_ = std::max(links_max_, u.links);
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    const auto n = std::int64_t(boundary_.enclosed(p).size());
+    enclosed_min_[p] = std::min(enclosed_min_[p], n);
+    enclosed_max_[p] = std::max(enclosed_max_[p], n);
   }
+}
 
-  struct Sum {
-    Vec force{0, 0, 0}, torque{0, 0, 0};
-    long n = 0;
-  };
-  std::vector<Sum> mean(parts.size());
-  std::vector<ParticleLoad> last(parts.size());
-  std::vector<nlohmann::json> history(parts.size(), nlohmann::json::array());
-  Vec momentum_sum{0, 0, 0};
-  double mass_sum = 0.0;
-  long momentum_samples = 0;
-  const long sample_every = std::max(1L, window / 50);
-  std::int64_t unmatched = first.unmatched, links_min = first.links, links_max = first.links;
-  // Enclosed (inside-flagged) nodes per particle, every step: one lattice node per unit volume, so
-  // the count follows the mesh volume up to the lattice-point discrepancy of the shape.
-  std::vector<std::int64_t> enclosed_min(parts.size()), enclosed_max(parts.size());
-  for (std::size_t p = 0; p < parts.size(); ++p)
-    enclosed_min[p] = enclosed_max[p] = std::int64_t(boundary.enclosed(p).size());
-  double step_seconds = 0.0;
-  std::string status = "ok";
-  for (long t = 0; t < steps; ++t) {
-    if (ctx.interrupted) {
-      status = "interrupted";
-      break;
-    }
-    const auto start = std::chrono::steady_clock::now();
-    if (any_moves && t > 0) {
-      for (std::size_t p = 0; p < moving.size(); ++p) surfaces[p] = moving[p].at(double(t));
-      const BoundaryUpdate u = boundary.update(*solver, surfaces);
-      unmatched += u.unmatched;
-      links_min = std::min(links_min, u.links);
-      links_max = std::max(links_max, u.links);
-      for (std::size_t p = 0; p < parts.size(); ++p) {
-        const auto n = std::int64_t(boundary.enclosed(p).size());
-        enclosed_min[p] = std::min(enclosed_min[p], n);
-        enclosed_max[p] = std::max(enclosed_max[p], n);
+/// The fluid's load on each particle after step t (and the near-contact force at t + 1), summed
+/// over the averaging window.
+void PrescribedRun::take_loads(long t) {
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    last_[p] = boundary_.load(*solver_, p, moving_[p].centre(double(t)));
+    if (approach_ && p == 0) approach_->record(t, last_[p].force, contact_.force(0));
+    if (t >= window_start_) {
+      for (int a = 0; a < 3; ++a) {
+        mean_[p].force[a] += last_[p].force[a];
+        mean_[p].torque[a] += last_[p].torque[a];
       }
-    }
-    solver->advance(1);
-    boundary.stepped();
-    step_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    contact.evaluate(double(t + 1), t + 1);
-    for (std::size_t p = 0; p < parts.size(); ++p) {
-      last[p] = boundary.load(*solver, p, moving[p].centre(double(t)));
-      if (approach && p == 0) approach->record(t, last[p].force, contact.force(0));
-      if (t >= window_start) {
-        for (int a = 0; a < 3; ++a) {
-          mean[p].force[a] += last[p].force[a];
-          mean[p].torque[a] += last[p].torque[a];
-        }
-        ++mean[p].n;
-      }
-    }
-    const long done = t + 1;
-    if (t >= window_start && (done - window_start) % sample_every == 0) {
-      const Diagnostics s = solver->diagnose();
-      for (int a = 0; a < 3; ++a) momentum_sum[a] += s.momentum[a];
-      mass_sum += s.mass;
-      ++momentum_samples;
-    }
-    ctx.status.update(done);
-    if (done % check_every == 0 || done == steps) {
-      check();
-      for (std::size_t p = 0; p < parts.size(); ++p)
-        history[p].push_back({done, last[p].force[0], last[p].force[1], last[p].force[2],
-                              last[p].normal, boundary.enclosed(p).size()});
-    }
-    if (interval > 0 && done % interval == 0) {
-      out.write(*solver);
-      write_particles(done);
+      ++mean_[p].n;
     }
   }
-  if (interval == 0 || solver->time() % interval != 0) {
-    out.write(*solver);
-    write_particles(solver->time());
-  }
+}
 
-  coupling::RunResult r;
-  r.steps = solver->time();
-  r.status = status;
-  auto& m = r.metrics;
-  m["mlups"] = step_seconds > 0 ? volume * double(r.steps) / step_seconds / 1e6 : 0.0;
-  m["threads"] = omp_get_max_threads();
-  m["mass"] = d.mass;
-  m["mass_added"] = boundary.mass_added();
-  m["mass_removed"] = boundary.mass_removed();
-  m["mass_by_links"] = boundary.mass_by_links();
-  m["mass_bookkeeping_error"] = (d.mass - boundary.expected_mass(d0.mass)) / d0.mass;
-  m["unmatched_links"] = unmatched;
-  m["links_range"] = {links_min, links_max};
-  m["max_mach"] = d.max_mach;
-  m["nu"] = setup.nu();
-  m["force_average_window"] = {window_start, r.steps};
-  m["force_convention"] =
-      "force BY the fluid ON the particle, sum of link momentum exchanges (2.13), lattice units";
-  Vec U{0, 0, 0};
-  for (int a = 0; a < 3; ++a)
-    U[a] = momentum_samples > 0 ? momentum_sum[a] / momentum_samples / volume : 0.0;
-  const double fluid_mass = momentum_samples > 0 ? mass_sum / momentum_samples : d.mass;
-  m["superficial_momentum"] = U;
-  nlohmann::json plist = nlohmann::json::array();
-  std::vector<Vec> fmean(parts.size());
-  double enclosed_worst = 0.0;
-  for (std::size_t p = 0; p < parts.size(); ++p) {
-    const auto& ref = moving[p].reference();
-    const double V = ref.volume();
-    const double dev =
-        std::max(std::abs(double(enclosed_min[p]) - V), std::abs(double(enclosed_max[p]) - V)) / V;
-    enclosed_worst = std::max(enclosed_worst, dev);
-    for (int a = 0; a < 3; ++a) fmean[p][a] = mean[p].n > 0 ? mean[p].force[a] / mean[p].n : 0.0;
-    Vec tmean{0, 0, 0};
-    for (int a = 0; a < 3; ++a) tmean[a] = mean[p].n > 0 ? mean[p].torque[a] / mean[p].n : 0.0;
-    plist.push_back({{"kind", parts[p].spec.kind == ParticleKind::Solid ? "solid" : "membrane"},
-                     {"force", last[p].force},
-                     {"torque", last[p].torque},
-                     {"force_mean", fmean[p]},
-                     {"torque_mean", tmean},
-                     {"normal_force", last[p].normal},
-                     {"links", last[p].links},
-                     {"contact_force", contact.force(p)},
-                     {"enclosed_nodes", boundary.enclosed(p).size()},
-                     {"enclosed_nodes_range", {enclosed_min[p], enclosed_max[p]}},
-                     {"enclosed_vs_mesh_volume", dev},
-                     {"mesh_volume", ref.volume()},
-                     {"mesh_area", ref.area()},
-                     {"mesh_edge", ref.mean_edge_length()},
-                     {"centre", moving[p].centre(double(r.steps))},
-                     {"history_columns", {"step", "fx", "fy", "fz", "normal", "enclosed_nodes"}},
-                     {"history", history[p]}});
+void PrescribedRun::step(long t) {
+  const auto start = std::chrono::steady_clock::now();
+  if (any_moves_ && t > 0) {
+    for (std::size_t p = 0; p < moving_.size(); ++p) surfaces_[p] = moving_[p].at(double(t));
+    track(boundary_.update(*solver_, surfaces_));
   }
-  m["particles"] = plist;
-  m["near_contact"] = contact.report();
-  if (approach) approach->finish(m, ctx.folder.dir());
-  m["enclosed_vs_mesh_volume"] = enclosed_worst;
-  m["enclosed_vs_mesh_volume_meaning"] =
-      "max over particles and steps of |enclosed nodes - mesh volume| / mesh volume (one lattice "
-      "node "
-      "per unit volume)";
+  solver_->advance(1);
+  boundary_.stepped();
+  step_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  contact_.evaluate(double(t + 1), t + 1);
+  take_loads(t);
+  const long done = t + 1;
+  if (t >= window_start_ && (done - window_start_) % sample_every_ == 0) {
+    const Diagnostics s = solver_->diagnose();
+    for (int a = 0; a < 3; ++a) momentum_sum_[a] += s.momentum[a];
+    mass_sum_ += s.mass;
+    ++momentum_samples_;
+  }
+  ctx_.status.update(done);
+  if (done % check_every_ == 0 || done == steps_) {
+    check();
+    for (std::size_t p = 0; p < parts_.size(); ++p)
+      history_[p].push_back({done, last_[p].force[0], last_[p].force[1], last_[p].force[2],
+                             last_[p].normal, boundary_.enclosed(p).size()});
+  }
+  if (interval_ > 0 && done % interval_ == 0) {
+    out_.write(*solver_);
+    write_particles(done);
+  }
+}
 
-  if (status == "ok" && setup.analytic == "periodic_sphere_drag")
-    report_periodic_drag(setup,
-                         {fmean[0], U, moving[0].velocity(), fluid_mass, parts[0].radius,
-                          std::int64_t(boundary.enclosed(0).size())},
+/// Particle p's block of the summary; `enclosed_dev` gets its enclosed-node deviation.
+nlohmann::json PrescribedRun::particle_report(std::size_t p, const Vec& fmean,
+                                              double& enclosed_dev) const {
+  const auto& ref = moving_[p].reference();
+  const double V = ref.volume();
+  enclosed_dev =
+      std::max(std::abs(double(enclosed_min_[p]) - V), std::abs(double(enclosed_max_[p]) - V)) / V;
+  Vec tmean{0, 0, 0};
+  for (int a = 0; a < 3; ++a) tmean[a] = mean_[p].n > 0 ? mean_[p].torque[a] / mean_[p].n : 0.0;
+  return {{"kind", parts_[p].spec.kind == ParticleKind::Solid ? "solid" : "membrane"},
+          {"force", last_[p].force},
+          {"torque", last_[p].torque},
+          {"force_mean", fmean},
+          {"torque_mean", tmean},
+          {"normal_force", last_[p].normal},
+          {"links", last_[p].links},
+          {"contact_force", contact_.force(p)},
+          {"enclosed_nodes", boundary_.enclosed(p).size()},
+          {"enclosed_nodes_range", {enclosed_min_[p], enclosed_max_[p]}},
+          {"enclosed_vs_mesh_volume", enclosed_dev},
+          {"mesh_volume", ref.volume()},
+          {"mesh_area", ref.area()},
+          {"mesh_edge", ref.mean_edge_length()},
+          {"centre", moving_[p].centre(double(solver_->time()))},
+          {"history_columns", {"step", "fx", "fy", "fz", "normal", "enclosed_nodes"}},
+          {"history", history_[p]}};
+}
+
+/// The case's analytic check of a finished run (the periodic array's drag, a membrane's pressure).
+void PrescribedRun::report_analytic(nlohmann::json& m, const std::vector<Vec>& fmean, const Vec& U,
+                                    double fluid_mass) const {
+  if (setup_.analytic == "periodic_sphere_drag")
+    report_periodic_drag(setup_,
+                         {fmean[0], U, moving_[0].velocity(), fluid_mass, parts_[0].radius,
+                          std::int64_t(boundary_.enclosed(0).size())},
                          m);
-  if (status == "ok" && setup.analytic == "membrane_pressure") {
+  if (setup_.analytic == "membrane_pressure") {
     // A fixed membrane holding a denser interior at rest: the outward force is Delta p x area.
-    const double dp = (parts[0].interior_density - 1.0) * d3q19::cs2;
-    const double area = moving[0].reference().area();
+    const double dp = (parts_[0].interior_density - 1.0) * d3q19::cs2;
+    const double area = moving_[0].reference().area();
     m["analytic"] = "membrane_pressure";
     m["reference"] = dp * area;
     m["reference_meaning"] =
         "c_s^2 (interior_density - 1) x mesh area; relative_error = |outward link force - "
         "reference| / reference";
-    m["relative_error"] = std::abs(last[0].normal - dp * area) / std::abs(dp * area);
+    m["relative_error"] = std::abs(last_[0].normal - dp * area) / std::abs(dp * area);
     m["net_force_over_normal"] =
-        std::sqrt(last[0].force[0] * last[0].force[0] + last[0].force[1] * last[0].force[1] +
-                  last[0].force[2] * last[0].force[2]) /
-        std::abs(last[0].normal);
+        std::sqrt(last_[0].force[0] * last_[0].force[0] + last_[0].force[1] * last_[0].force[1] +
+                  last_[0].force[2] * last_[0].force[2]) /
+        std::abs(last_[0].normal);
   }
-  ctx.folder.log().info("done: " + m.dump().substr(0, 2000));
+}
+
+coupling::RunResult PrescribedRun::finish(const std::string& status) {
+  if (interval_ == 0 || solver_->time() % interval_ != 0) {
+    out_.write(*solver_);
+    write_particles(solver_->time());
+  }
+  coupling::RunResult r;
+  r.steps = solver_->time();
+  r.status = status;
+  auto& m = r.metrics;
+  m["mlups"] = step_seconds_ > 0 ? volume_ * double(r.steps) / step_seconds_ / 1e6 : 0.0;
+  m["threads"] = omp_get_max_threads();
+  m["mass"] = d_.mass;
+  m["mass_added"] = boundary_.mass_added();
+  m["mass_removed"] = boundary_.mass_removed();
+  m["mass_by_links"] = boundary_.mass_by_links();
+  m["mass_bookkeeping_error"] = (d_.mass - boundary_.expected_mass(d0_.mass)) / d0_.mass;
+  m["unmatched_links"] = unmatched_;
+  m["links_range"] = {links_min_, links_max_};
+  m["max_mach"] = d_.max_mach;
+  m["nu"] = setup_.nu();
+  m["force_average_window"] = {window_start_, r.steps};
+  m["force_convention"] =
+      "force BY the fluid ON the particle, sum of link momentum exchanges (2.13), lattice units";
+  Vec U{0, 0, 0};
+  for (int a = 0; a < 3; ++a)
+    U[a] = momentum_samples_ > 0 ? momentum_sum_[a] / momentum_samples_ / volume_ : 0.0;
+  const double fluid_mass = momentum_samples_ > 0 ? mass_sum_ / momentum_samples_ : d_.mass;
+  m["superficial_momentum"] = U;
+  nlohmann::json plist = nlohmann::json::array();
+  std::vector<Vec> fmean(parts_.size());
+  double enclosed_worst = 0.0;
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    for (int a = 0; a < 3; ++a) fmean[p][a] = mean_[p].n > 0 ? mean_[p].force[a] / mean_[p].n : 0.0;
+    double dev = 0.0;
+    plist.push_back(particle_report(p, fmean[p], dev));
+    enclosed_worst = std::max(enclosed_worst, dev);
+  }
+  m["particles"] = plist;
+  m["near_contact"] = contact_.report();
+  if (approach_) approach_->finish(m, ctx_.folder.dir());
+  m["enclosed_vs_mesh_volume"] = enclosed_worst;
+  m["enclosed_vs_mesh_volume_meaning"] =
+      "max over particles and steps of |enclosed nodes - mesh volume| / mesh volume (one lattice "
+      "node "
+      "per unit volume)";
+  if (status == "ok") report_analytic(m, fmean, U, fluid_mass);
+  ctx_.folder.log().info("done: " + m.dump().substr(0, 2000));
   return r;
+}
+
+}  // namespace
+
+coupling::RunResult run_fluid_particles(coupling::RunContext& ctx) {
+  PrescribedRun run(ctx);
+  for (long t = 0; t < run.steps(); ++t) {
+    if (ctx.interrupted) return run.finish("interrupted");
+    run.step(t);
+  }
+  return run.finish("ok");
 }
 
 }  // namespace lbfea::fluid
