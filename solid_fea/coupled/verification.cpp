@@ -1,6 +1,5 @@
 #include "solid_fea/coupled/verification.hpp"
 
-#include "solid_fea/coupled/bulk_stress.hpp"
 #include "solid_fea/coupled/cubic_array_reference.hpp"
 
 #include <algorithm>
@@ -212,7 +211,7 @@ void check_cubic_array(const Case& c) {
 /// 90-degree turn about z (which reverses E12 but not the vorticity) it spins at -gammadot/2, so
 /// its velocity and spin against those are the check that the steady state was reached, and the
 /// residual force and torque say how far it is. beta is then mu_r = 1 + sum S12 / (mu gammadot V)
-/// (bulk_stress.hpp), block-averaged over the summary's window.
+/// (bulk_stress.hpp), block-averaged over the summary's window (its bulk_stress block).
 /// How far the held spheres are from the free motion at the end of the summary's window (see
 /// evaluate_cubic_array), each the worst over the spheres, in the scales named.
 struct FreeMotion {
@@ -265,23 +264,21 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
   const long N = in.scene.size();
   double mesh_volume = 0.0;
   for (const Body& b : in.scene.bodies) mesh_volume += b.volume0;
-  const auto series = bulk_stress_series(in.diagnostics.rows(), flow);
-  std::vector<double> mu_r;
-  for (const BulkStressRow& r : series)
-    if (r.step >= in.average_from) mu_r.push_back(r.mu_r);
-  const BlockAverage beta = block_average(mu_r, kBlocks);
+  // beta is the summary's bulk-stress mu_r (participant.cpp computes it over the same window
+  // before the study runs; a study needs a shear rate, so it is there).
+  const double beta = m.at("bulk_stress").at("mu_r").get<double>();
   const FreeMotion free = free_motion(in, a);
   const double phi = double(N) * 4.0 / 3.0 * M_PI * a * a * a / V;
-  m["value"] = beta.mean;
-  m["beta"] = beta.mean;
+  m["value"] = beta;
+  m["beta"] = beta;
   if (const auto ref = cubic_array_beta(phi)) {
     m["reference"] = ref->beta;
     m["reference_uncertainty"] = ref->uncertainty;
-    m["relative_error"] = std::abs(beta.mean - ref->beta) / ref->beta;
+    m["relative_error"] = std::abs(beta - ref->beta) / ref->beta;
   } else {
     m["reference"] = nullptr;  // outside the reference's 0.005 <= phi <= 0.5
   }
-  m["beta_standard_error"] = beta.standard_error;
+  m["beta_standard_error"] = m["bulk_stress"]["mu_r_standard_error"];
   m["spheres"] = N;
   m["radius"] = a;
   m["volume_fraction"] = phi;

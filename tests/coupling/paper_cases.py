@@ -45,6 +45,9 @@ import tempfile
 
 from case_runs import run_case
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
+import lbfea_validate as lv  # noqa: E402  (the validation studies' point definitions)
+
 src, build = sys.argv[1], sys.argv[2]
 lbfea = os.path.join(build, "bin", "lbfea")
 failures = []
@@ -131,13 +134,9 @@ with tempfile.TemporaryDirectory() as tmp:
     # the lubricated gaps the link-wise forces of (2.16) act along lattice links, not the line of
     # centres, and so turn the sphere: its spin is 5 % off -gammadot/2 at phi 0.45 in 24^3
     # (docs/validation/cubic_array.md), reported here, not bounded.
+    # The 0.45 point is scripts/validate's own (lbfea_validate.cubic_point), so the two agree.
     for name, extra in (("cubic_array", ()),
-                        ("cubic_array_0.45", ("--set", "fluid.nx=24", "--set", "fluid.ny=24", "--set", "fluid.nz=24",
-                                              "--set", "solid.type.radius=5.704565", "--set", "contact.enabled=true",
-                                              "--set", "fluid.shear_rate=5.64e-4",
-                                              *sum((("--set", "solid.particle[%d].position=[%g,%g,%g]" %
-                                                     (n, 6 + 12 * (n % 2), 6 + 12 * (n // 2 % 2), 6 + 12 * (n // 4)))
-                                                    for n in range(8)), ())))):
+                        ("cubic_array_0.45", tuple(lv.cubic_point(0.45, cell=12).set_args()))):
         s = run("cubic_array_viscosity", os.path.join(tmp, name), *extra)
         if s:
             m = s["metrics"]["solid"]
