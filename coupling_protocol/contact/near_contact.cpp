@@ -58,6 +58,10 @@ void add_contact_section(Schema& schema) {
       .def(d.max_iterations)
       .at_least(1)
       .help("most re-solves of one step's t + 1 iteration");
+  s.real("skin").def(d.skin).at_least(0).help(
+      "margin (lattice units) of the candidate lists of lattice lines near each close pair, "
+      "kept until a surface node has moved this far; 0 searches from scratch at every "
+      "evaluation (the same links, slower)");
 }
 
 ContactSettings read_contact(const Case& c) {
@@ -73,6 +77,7 @@ ContactSettings read_contact(const Case& c) {
   s.continuous = t.boolean("continuous");
   s.tolerance = t.real("tolerance");
   s.max_iterations = t.integer("max_iterations");
+  s.skin = t.real("skin");
   return s;
 }
 
@@ -217,7 +222,9 @@ double orientation(const Surface& s) {
 /// the rasterising of those was most of the near-contact time (bench-suspension, packed scene).
 class NearGrid {
  public:
-  explicit NearGrid(const Bounds& keep) : box_(keep.grown(2.0 * kLink)) {
+  /// `reach`: how near counts (a link; more for a candidate list, whose surfaces will move).
+  explicit NearGrid(const Bounds& keep, double reach = kLink)
+      : box_(keep.grown(2.0 * reach)), reach_(reach) {
     for (int a = 0; a < 3; ++a)
       n_[std::size_t(a)] = long(std::ceil((box_.hi[a] - box_.lo[a]) / kCell)) + 1;
     marked_.assign(std::size_t(n_[0] * n_[1] * n_[2]), 0);
@@ -229,7 +236,7 @@ class NearGrid {
     });
   }
   bool near(const Bounds& b) const {
-    return visit(b.grown(kLink), [&](std::size_t k) { return marked_[k] != 0; });
+    return visit(b.grown(reach_), [&](std::size_t k) { return marked_[k] != 0; });
   }
   void clear() { std::fill(marked_.begin(), marked_.end(), 0); }
 
@@ -250,12 +257,53 @@ class NearGrid {
     return false;
   }
   Bounds box_;
+  double reach_;
   std::array<long, 3> n_{};
   std::vector<char> marked_;
 };
 
+/// One triangle (shifted) seen along one line family: its nodes, their line coordinates (u, v)
+/// and the determinant of that map. The same arithmetic serves the search from scratch
+/// (rasterise) and the candidate lists (crossing), so that both find bit-identical crossings.
+struct Projected {
+  Vec p[3];
+  double u[3], v[3];
+  double det;
+  bool exits;  ///< travelling along +c, a line leaves the body through this triangle
+  double c2;
+};
+
+// Not inlined, here and in `crossing`: both searches must run the same machine code, since a
+// compiler may contract a * b - c * d into a fused multiply-add differently in each caller.
+[[gnu::noinline]] Projected project(const Surface& s, std::size_t t, const Vec& shift, double sign,
+                                    const LineFamily& f) {
+  Projected q;
+  for (int k = 0; k < 3; ++k) {
+    q.p[k] = node(s.xyz, s.triangles[3 * t + std::size_t(k)]);
+    for (int a = 0; a < 3; ++a) q.p[k][a] += shift[a];
+  }
+  // The lattice frame has node (i, j, k) at (i, j, k): the solver's less 1/2.
+  for (int k = 0; k < 3; ++k) {
+    const Vec r{q.p[k][0] - 0.5, q.p[k][1] - 0.5, q.p[k][2] - 0.5};
+    q.u[k] = dot(f.u, r);
+    q.v[k] = dot(f.v, r);
+  }
+  q.det = (q.u[1] - q.u[0]) * (q.v[2] - q.v[0]) - (q.u[2] - q.u[0]) * (q.v[1] - q.v[0]);
+  const Vec n = cross(sub(q.p[1], q.p[0]), sub(q.p[2], q.p[0]));
+  q.exits = sign * dot(f.c, n) > 0.0;
+  q.c2 = dot(f.c, Vec{double(f.c[0]), double(f.c[1]), double(f.c[2])});
+  return q;
+}
+
+/// False where the triangle is parallel to the lines (no crossings).
+bool crosses_any(const Projected& q) {
+  return std::abs(q.det) >= 1e-14;
+}
+
+}  // namespace
+
 /// Where one lattice line crosses one triangle.
-struct Hit {
+struct detail::Hit {
   std::int64_t u, v;  ///< the line
   double s;           ///< along it, in links (w(x) = x . c / |c|^2 in the lattice frame)
   int body;           ///< 0: the pair's a, 1: its b
@@ -265,43 +313,46 @@ struct Hit {
   Vec point;       ///< solver frame (b: shifted to its image)
 };
 
+namespace {
+
+using detail::Hit;
+
+/// Line order, then along the line; body and triangle break ties (a line through a shared edge
+/// or node crosses two triangles at one point), so that the order is the same whatever order the
+/// crossings were found in.
+bool before(const Hit& x, const Hit& y) {
+  return std::tie(x.u, x.v, x.s, x.body, x.triangle) < std::tie(y.u, y.v, y.s, y.body, y.triangle);
+}
+
+/// Appends the crossing of line (iu, iv) with the projected triangle t, where there is one in
+/// `keep`.
+[[gnu::noinline]] void crossing(const Projected& q, std::int64_t iu, std::int64_t iv, int body,
+                                std::size_t t, const LineFamily& f, const Bounds& keep,
+                                std::vector<Hit>& out) {
+  const double du = double(iu) - q.u[0], dv = double(iv) - q.v[0];
+  const double xi = (du * (q.v[2] - q.v[0]) - (q.u[2] - q.u[0]) * dv) / q.det;
+  const double eta = ((q.u[1] - q.u[0]) * dv - du * (q.v[1] - q.v[0])) / q.det;
+  constexpr double eps = 1e-12;
+  if (xi < -eps || eta < -eps || xi + eta > 1.0 + eps) return;
+  Vec x;
+  for (int a = 0; a < 3; ++a)
+    x[a] = (1.0 - xi - eta) * q.p[0][a] + xi * q.p[1][a] + eta * q.p[2][a];
+  if (!keep.contains(x)) return;
+  const Vec r{x[0] - 0.5, x[1] - 0.5, x[2] - 0.5};
+  out.push_back({iu, iv, dot(f.c, r) / q.c2, body, std::int32_t(t), xi, eta, q.exits, x});
+}
+
 /// Appends the crossings of the lattice lines of family f with triangle t of s (shifted).
 void rasterise(const Surface& s, std::size_t t, const Vec& shift, double sign, int body,
                const LineFamily& f, const Bounds& keep, std::vector<Hit>& out) {
-  Vec p[3];
-  for (int k = 0; k < 3; ++k) {
-    p[k] = node(s.xyz, s.triangles[3 * t + std::size_t(k)]);
-    for (int a = 0; a < 3; ++a) p[k][a] += shift[a];
-  }
-  // The lattice frame has node (i, j, k) at (i, j, k): the solver's less 1/2.
-  double u[3], v[3];
-  for (int k = 0; k < 3; ++k) {
-    const Vec q{p[k][0] - 0.5, p[k][1] - 0.5, p[k][2] - 0.5};
-    u[k] = dot(f.u, q);
-    v[k] = dot(f.v, q);
-  }
-  const double det = (u[1] - u[0]) * (v[2] - v[0]) - (u[2] - u[0]) * (v[1] - v[0]);
-  if (std::abs(det) < 1e-14) return;  // the triangle is parallel to the lines
-  const Vec n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-  const bool exits = sign * dot(f.c, n) > 0.0;
-  const auto u_lo = std::int64_t(std::ceil(std::min({u[0], u[1], u[2]})));
-  const auto u_hi = std::int64_t(std::floor(std::max({u[0], u[1], u[2]})));
-  const auto v_lo = std::int64_t(std::ceil(std::min({v[0], v[1], v[2]})));
-  const auto v_hi = std::int64_t(std::floor(std::max({v[0], v[1], v[2]})));
-  const double c2 = dot(f.c, Vec{double(f.c[0]), double(f.c[1]), double(f.c[2])});
+  const Projected q = project(s, t, shift, sign, f);
+  if (!crosses_any(q)) return;
+  const auto u_lo = std::int64_t(std::ceil(std::min({q.u[0], q.u[1], q.u[2]})));
+  const auto u_hi = std::int64_t(std::floor(std::max({q.u[0], q.u[1], q.u[2]})));
+  const auto v_lo = std::int64_t(std::ceil(std::min({q.v[0], q.v[1], q.v[2]})));
+  const auto v_hi = std::int64_t(std::floor(std::max({q.v[0], q.v[1], q.v[2]})));
   for (std::int64_t iu = u_lo; iu <= u_hi; ++iu)
-    for (std::int64_t iv = v_lo; iv <= v_hi; ++iv) {
-      const double du = double(iu) - u[0], dv = double(iv) - v[0];
-      const double xi = (du * (v[2] - v[0]) - (u[2] - u[0]) * dv) / det;
-      const double eta = ((u[1] - u[0]) * dv - du * (v[1] - v[0])) / det;
-      constexpr double eps = 1e-12;
-      if (xi < -eps || eta < -eps || xi + eta > 1.0 + eps) continue;
-      Vec x;
-      for (int a = 0; a < 3; ++a) x[a] = (1.0 - xi - eta) * p[0][a] + xi * p[1][a] + eta * p[2][a];
-      if (!keep.contains(x)) continue;
-      const Vec q{x[0] - 0.5, x[1] - 0.5, x[2] - 0.5};
-      out.push_back({iu, iv, dot(f.c, q) / c2, body, std::int32_t(t), xi, eta, exits, x});
-    }
+    for (std::int64_t iv = v_lo; iv <= v_hi; ++iv) crossing(q, iu, iv, body, t, f, keep, out);
 }
 
 Vec velocity_at(const Surface& s, const Crossing& c) {
@@ -358,7 +409,54 @@ struct NearContact::Pair {
   std::size_t a, b;
   Vec shift;         ///< b's image: b's coordinates + shift
   double dvx = 0.0;  ///< and b's velocities + dvx e_x (an image across a Lees-Edwards face)
+  std::array<int, 3> image{0, 0, 0};  ///< which image of b (box lengths along each axis)
 };
+
+// Candidate lists. Between evaluations a surface moves a few hundredths of a spacing (between the
+// t + 1 iterations of one step, much less), so the lattice lines on which a pair's gaps lie change
+// little. A pair's list holds, per line family, the lines that may hold a crossing of each body
+// within a link of a crossing of the other, for any motion of either body's nodes up to a skin
+// from where they were when it was built (the image's Lees-Edwards displacement counted in b's
+// motion): each triangle's box and line range grown by the skin, its extent along the line by
+// skin / |c|. An evaluation tests only those lines, with the arithmetic of the search from
+// scratch (project, crossing), and finds the same crossings where it matters: every crossing
+// within a link of the other body on its line (so every gap, every overlap up to a link and every
+// crossing between the two ends of either), in the same order (`before`), hence the same links.
+struct NearContact::PairList {
+  bool built = false;
+  std::uint64_t epoch_a = 0, epoch_b = 0;  ///< the bodies' anchors when built
+  double moved_a = 0.0, moved_b = 0.0;     ///< the bodies' distance from their anchors then
+  double delta = 0.0;                      ///< the Lees-Edwards offset then
+  long last_used = 0;
+  struct Line {
+    std::int64_t u, v;
+    std::uint32_t begin, end;  ///< into `entries`
+  };
+  struct Family {
+    std::vector<Line> lines;                              ///< in (u, v) order
+    std::vector<std::uint32_t> entries;                   ///< per line, into `triangles`
+    std::vector<std::pair<int, std::int32_t>> triangles;  ///< (body: 0 a, 1 b; triangle)
+  };
+  std::array<Family, 9> family;
+};
+
+struct NearContact::Lists {
+  std::map<std::array<std::int64_t, 5>, PairList> pairs;  ///< (a, b, image)
+  std::vector<std::vector<double>> anchor;  ///< per body: its nodes where its lists were measured
+  std::vector<std::uint64_t> epoch;         ///< per body: bumped when its anchor moves
+  std::vector<double> moved;                ///< per body: its nodes' largest distance from it now
+  long evaluation = 0;
+};
+
+NearContact::ListsHolder::ListsHolder() = default;
+NearContact::ListsHolder::~ListsHolder() = default;
+NearContact::ListsHolder::ListsHolder(const ListsHolder&) {}
+NearContact::ListsHolder& NearContact::ListsHolder::operator=(const ListsHolder& o) {
+  if (this != &o) p.reset();
+  return *this;
+}
+NearContact::ListsHolder::ListsHolder(ListsHolder&&) noexcept = default;
+NearContact::ListsHolder& NearContact::ListsHolder::operator=(ListsHolder&&) noexcept = default;
 
 NearContact::NearContact(ContactSettings settings, Box box, double viscosity, double velocity_scale,
                          const std::vector<std::span<const std::int32_t>>& topologies)
@@ -490,10 +588,37 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
   find_pairs(bodies, pairs);
   // The pairs in parallel, each into its own list, put together in pair order: the links, the
   // summary and the overlap reported (the first pair's in that order) are those of the serial
-  // search on any thread count. The orientations are found first (link_pair only reads them).
+  // search on any thread count. The orientations are found first (link_pair only reads them),
+  // and each pair's candidate list is looked up (and marked for building) here.
   for (const Pair& pair : pairs) {
     sign_of(bodies, pair.a);
     sign_of(bodies, pair.b);
+  }
+  std::vector<PairList*> listed(pairs.size(), nullptr);
+  if (track_motion(bodies)) {
+    Lists& L = *lists_.p;
+    const long now = ++L.evaluation;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const Pair& q = pairs[k];
+      PairList& list =
+          L.pairs[{std::int64_t(q.a), std::int64_t(q.b), q.image[0], q.image[1], q.image[2]}];
+      list.last_used = now;
+      const double offset = q.image[1] != 0 ? std::abs(delta_ - list.delta) : 0.0;
+      if (list.built && (list.epoch_a != L.epoch[q.a] || list.epoch_b != L.epoch[q.b] ||
+                         L.moved[q.a] + list.moved_a > settings_.skin ||
+                         L.moved[q.b] + list.moved_b + offset > settings_.skin))
+        list.built = false;
+      if (!list.built) {
+        list.epoch_a = L.epoch[q.a];
+        list.epoch_b = L.epoch[q.b];
+        list.moved_a = L.moved[q.a];
+        list.moved_b = L.moved[q.b];
+        list.delta = delta_;
+      }
+      listed[k] = &list;
+    }
+    // Lists of pairs no longer close go after a few evaluations unused.
+    std::erase_if(L.pairs, [&](const auto& e) { return e.second.last_used < now - 8; });
   }
   std::vector<Found> found(pairs.size());
   std::vector<std::exception_ptr> failed(pairs.size());
@@ -501,7 +626,11 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
 #pragma omp parallel for schedule(dynamic) if (n_pairs > 1)
   for (std::ptrdiff_t k = 0; k < n_pairs; ++k) {
     try {
-      link_pair(bodies, pairs[std::size_t(k)], step, found[std::size_t(k)]);
+      const auto i = std::size_t(k);
+      if (listed[i])
+        link_listed(bodies, pairs[i], step, *listed[i], found[i]);
+      else
+        link_pair(bodies, pairs[i], step, found[i]);
     } catch (...) {
       failed[std::size_t(k)] = std::current_exception();
     }
@@ -509,6 +638,11 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     if (failed[k]) std::rethrow_exception(failed[k]);
     take(found[k]);
+    if (listed[k]) {
+      ++counts_.evaluations;
+      counts_.builds += found[k].list_built ? 1 : 0;
+      counts_.lines += found[k].list_lines;
+    }
   }
   for (std::size_t p = 0; p < bodies_; ++p)
     for (std::size_t w = 0; w < box_.walls.size(); ++w) {
@@ -518,6 +652,35 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
       take(f);
     }
   return links_;
+}
+
+bool NearContact::track_motion(const std::vector<Surface>& bodies) {
+  if (settings_.skin <= 0.0) return false;
+  if (!lists_.p) lists_.p = std::make_unique<Lists>();
+  Lists& L = *lists_.p;
+  L.anchor.resize(bodies_);
+  L.epoch.resize(bodies_, 0);
+  L.moved.resize(bodies_, 0.0);
+  for (std::size_t p = 0; p < bodies_; ++p) {
+    const std::span<const double> x = bodies[p].xyz;
+    std::vector<double>& anchor = L.anchor[p];
+    double d2 = 0.0;
+    if (anchor.size() == x.size())
+      for (std::size_t i = 0; i + 2 < x.size(); i += 3) {
+        const double dx = x[i] - anchor[i], dy = x[i + 1] - anchor[i + 1],
+                     dz = x[i + 2] - anchor[i + 2];
+        d2 = std::max(d2, dx * dx + dy * dy + dz * dz);
+      }
+    // A new anchor (and so new lists for the body's pairs) once the nodes are half a skin from
+    // the old: a list is kept while its bodies' nodes are within a skin of where they were built.
+    if (anchor.size() != x.size() || std::sqrt(d2) > 0.5 * settings_.skin) {
+      anchor.assign(x.begin(), x.end());
+      ++L.epoch[p];
+      d2 = 0.0;
+    }
+    L.moved[p] = std::sqrt(d2);
+  }
+  return true;
 }
 
 void NearContact::take(const Found& f) {
@@ -628,7 +791,7 @@ void NearContact::find_pairs(const std::vector<Surface>& bodies, std::vector<Pai
           Vec d;
           for (int a = 0; a < 3; ++a) d[a] = extent_[q].centre[a] + shift[a] - extent_[p].centre[a];
           if (norm(d) < extent_[p].reach + extent_[q].reach + kLink)
-            pairs.push_back({p, q, shift, double(iy) * box_.shear_velocity});
+            pairs.push_back({p, q, shift, double(iy) * box_.shear_velocity, {ix, iy, iz}});
         }
   }
 }
@@ -647,116 +810,271 @@ void NearContact::add_link(ContactLink l, const Vec& u_ab, double lambda, double
   out.links.push_back(l);
 }
 
-void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step,
-                            Found& out) const {
-  const Surface &A = bodies[pair.a], &B = bodies[pair.b];
-  const Vec zero{0, 0, 0};
-  Bounds ba, bb;
-  ba.lo = extent_[pair.a].lo;
-  ba.hi = extent_[pair.a].hi;
-  bb.lo = extent_[pair.b].lo;
-  bb.hi = extent_[pair.b].hi;
-  const Bounds keep = ba.grown(kLink).intersect(bb.shifted(pair.shift).grown(kLink));
-  for (int a = 0; a < 3; ++a)
-    if (keep.lo[a] > keep.hi[a]) return;
-  ++out.summary.pairs;
-  // A triangle can end a gap only within a link of the other body, so within the other's bounding
-  // sphere grown by a link: for rounded bodies that is the cap facing it, not the box's slab.
-  Vec cb = extent_[pair.b].centre;
-  for (int a = 0; a < 3; ++a) cb[a] += pair.shift[a];
-  const Vec& ca = extent_[pair.a].centre;
-  auto near = [&](const Bounds& t, const Vec& c, double reach) {
+namespace {
+
+Bounds box_of(const Extent& e) {
+  Bounds b;
+  b.lo = e.lo;
+  b.hi = e.hi;
+  return b;
+}
+
+/// A pair's candidate triangles: those whose box meets `keep`, that lie within `reach` of the
+/// other body's bounding sphere (for rounded bodies the cap facing it, not the box's slab), and
+/// within `reach` of one of the other's candidates (NearGrid). A triangle can end a gap only
+/// within a link of the other body: reach = kLink for the surfaces now, more for a list that must
+/// hold while they move.
+void select_triangles(const Surface& A, const Surface& B, const Extent& ea, const Extent& eb,
+                      const Vec& shift, const Bounds& keep, double reach,
+                      std::vector<std::size_t>& ta, std::vector<std::size_t>& tb) {
+  Vec cb = eb.centre;
+  for (int a = 0; a < 3; ++a) cb[a] += shift[a];
+  auto near = [&](const Bounds& t, const Vec& c, double r) {
     Vec d;
     for (int a = 0; a < 3; ++a) d[a] = std::max({t.lo[a] - c[a], 0.0, c[a] - t.hi[a]});
-    return norm(d) < reach + kLink;
+    return norm(d) < r + reach;
   };
-  std::vector<std::size_t> ta, tb;
+  const Vec zero{0, 0, 0};
   std::vector<Bounds> ba_t, bb_t;
+  ta.clear();
+  tb.clear();
   for (std::size_t t = 0; t < A.triangles.size() / 3; ++t) {
     const Bounds tbx = triangle_bounds(A, t, zero);
-    if (tbx.meets(keep) && near(tbx, cb, extent_[pair.b].reach)) {
+    if (tbx.meets(keep) && near(tbx, cb, eb.reach)) {
       ta.push_back(t);
       ba_t.push_back(tbx);
     }
   }
   for (std::size_t t = 0; t < B.triangles.size() / 3; ++t) {
-    const Bounds tbx = triangle_bounds(B, t, pair.shift);
-    if (tbx.meets(keep) && near(tbx, ca, extent_[pair.a].reach)) {
+    const Bounds tbx = triangle_bounds(B, t, shift);
+    if (tbx.meets(keep) && near(tbx, ea.centre, ea.reach)) {
       tb.push_back(t);
       bb_t.push_back(tbx);
     }
   }
   if (ta.empty() || tb.empty()) return;
-  {  // only the candidates within a link of the other body's (NearGrid)
-    NearGrid grid(keep);
-    for (const Bounds& b : bb_t) grid.mark(b);
-    std::size_t kept = 0;
-    for (std::size_t k = 0; k < ta.size(); ++k)
-      if (grid.near(ba_t[k])) {
-        ta[kept] = ta[k];
-        ba_t[kept++] = ba_t[k];
-      }
-    ta.resize(kept);
-    ba_t.resize(kept);
-    grid.clear();
-    for (const Bounds& b : ba_t) grid.mark(b);
-    kept = 0;
-    for (std::size_t k = 0; k < tb.size(); ++k)
-      if (grid.near(bb_t[k])) tb[kept++] = tb[k];
-    tb.resize(kept);
-  }
+  NearGrid grid(keep, reach);
+  for (const Bounds& b : bb_t) grid.mark(b);
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < ta.size(); ++k)
+    if (grid.near(ba_t[k])) {
+      ta[kept] = ta[k];
+      ba_t[kept++] = ba_t[k];
+    }
+  ta.resize(kept);
+  ba_t.resize(kept);
+  grid.clear();
+  for (const Bounds& b : ba_t) grid.mark(b);
+  kept = 0;
+  for (std::size_t k = 0; k < tb.size(); ++k)
+    if (grid.near(bb_t[k])) tb[kept++] = tb[k];
+  tb.resize(kept);
+}
+
+double length(const std::array<int, 3>& c) {
+  return std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+}
+
+}  // namespace
+
+void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step,
+                            Found& out) const {
+  const Surface &A = bodies[pair.a], &B = bodies[pair.b];
+  const Vec zero{0, 0, 0};
+  const Bounds keep = box_of(extent_[pair.a])
+                          .grown(kLink)
+                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink));
+  for (int a = 0; a < 3; ++a)
+    if (keep.lo[a] > keep.hi[a]) return;
+  ++out.summary.pairs;
+  std::vector<std::size_t> ta, tb;
+  select_triangles(A, B, extent_[pair.a], extent_[pair.b], pair.shift, keep, kLink, ta, tb);
   if (ta.empty() || tb.empty()) return;
   const double sa = orientation_[pair.a], sb = orientation_[pair.b];
   std::vector<Hit> hits;
-  for (const LineFamily& f : kFamilies) {
+  for (std::size_t fi = 0; fi < kFamilies.size(); ++fi) {
+    const LineFamily& f = kFamilies[fi];
     hits.clear();
     for (std::size_t t : ta) rasterise(A, t, zero, sa, 0, f, keep, hits);
     for (std::size_t t : tb) rasterise(B, t, pair.shift, sb, 1, f, keep, hits);
-    std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
-      return std::tie(x.u, x.v, x.s) < std::tie(y.u, y.v, y.s);
-    });
-    const double len = std::sqrt(double(f.c[0] * f.c[0] + f.c[1] * f.c[1] + f.c[2] * f.c[2]));
-    for (std::size_t k = 0; k + 1 < hits.size(); ++k) {
-      const Hit &h0 = hits[k], &h1 = hits[k + 1];
-      if (h0.u != h1.u || h0.v != h1.v || h0.body == h1.body) continue;
-      const double gap = (h1.s - h0.s) * len;
-      if (!h0.exits || h1.exits) {
-        // Between the two crossings the line is inside one body while it crosses the other.
-        // Judged below a link only: the candidates are those within a link of the other body
-        // (NearGrid), so two crossings further apart may have had a crossing between them left
-        // out; an overlap starts shallow (a surface moves a few hundredths a step) and is caught
-        // there.
-        if (gap > 1e-9 && gap < kLink)
-          throw NumericalInstability(
-              "particle overlap", step,
-              "particles " + std::to_string(pair.a) + " and " + std::to_string(pair.b),
-              "their surfaces cross each other by " + std::to_string(gap) +
-                  " lattice units along a lattice line near (" + std::to_string(h0.point[0]) +
-                  ", " + std::to_string(h0.point[1]) + ", " + std::to_string(h0.point[2]) +
-                  "): the near-contact forces did not keep them apart; lower the velocity scale "
-                  "of the scene, raise contact.velocity_scale, or shorten the step");
-        continue;
+    std::sort(hits.begin(), hits.end(), before);
+    gaps_on_lines(hits, int(fi), pair, A, B, step, out);
+  }
+}
+
+void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pair,
+                             PairList& list) const {
+  const double sk = settings_.skin;
+  const Surface &A = bodies[pair.a], &B = bodies[pair.b];
+  for (auto& f : list.family) {
+    f.lines.clear();
+    f.entries.clear();
+    f.triangles.clear();
+  }
+  list.built = true;
+  // Where the keep box of any later evaluation can be (each box grows by at most the skin), and
+  // the triangles that can reach it.
+  const Bounds wide = box_of(extent_[pair.a])
+                          .grown(kLink + sk)
+                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink + sk));
+  for (int a = 0; a < 3; ++a)
+    if (wide.lo[a] > wide.hi[a]) return;
+  std::vector<std::size_t> ta, tb;
+  // A triangle's box moves by the skin, the bounding spheres' centres and reaches by up to twice
+  // that: 4 skins cover the sphere test (and, more than enough, the 2 of the test against the
+  // other's triangles).
+  select_triangles(A, B, extent_[pair.a], extent_[pair.b], pair.shift, wide.grown(sk),
+                   kLink + 4.0 * sk, ta, tb);
+  if (ta.empty() || tb.empty()) return;
+  struct Entry {
+    std::int64_t u, v;
+    int body;
+    std::int32_t t;
+    double lo, hi;  ///< the triangle's extent along the line, in links, grown
+  };
+  std::vector<Entry> entries;
+  const Vec zero{0, 0, 0};
+  for (std::size_t fi = 0; fi < kFamilies.size(); ++fi) {
+    const LineFamily& f = kFamilies[fi];
+    const double len = length(f.c);
+    const double gu = sk * length(f.u), gv = sk * length(f.v);
+    entries.clear();
+    for (int body = 0; body < 2; ++body)
+      for (std::size_t t : body == 0 ? ta : tb) {
+        const Projected q = project(body == 0 ? A : B, t, body == 0 ? zero : pair.shift, 1.0, f);
+        double s_lo = 1e300, s_hi = -1e300;
+        for (const Vec& p : q.p) {
+          const double w = dot(f.c, Vec{p[0] - 0.5, p[1] - 0.5, p[2] - 0.5}) / q.c2;
+          s_lo = std::min(s_lo, w);
+          s_hi = std::max(s_hi, w);
+        }
+        s_lo -= sk / len;
+        s_hi += sk / len;
+        const auto u_lo = std::int64_t(std::ceil(std::min({q.u[0], q.u[1], q.u[2]}) - gu));
+        const auto u_hi = std::int64_t(std::floor(std::max({q.u[0], q.u[1], q.u[2]}) + gu));
+        const auto v_lo = std::int64_t(std::ceil(std::min({q.v[0], q.v[1], q.v[2]}) - gv));
+        const auto v_hi = std::int64_t(std::floor(std::max({q.v[0], q.v[1], q.v[2]}) + gv));
+        for (std::int64_t iu = u_lo; iu <= u_hi; ++iu)
+          for (std::int64_t iv = v_lo; iv <= v_hi; ++iv)
+            entries.push_back({iu, iv, body, std::int32_t(t), s_lo, s_hi});
       }
-      if (gap >= len) continue;
-      const Hit& on_a = h0.body == 0 ? h0 : h1;
-      const Hit& on_b = h0.body == 0 ? h1 : h0;
-      ContactLink l;
-      l.a = std::uint32_t(pair.a);
-      l.b = std::uint32_t(pair.b);
-      const int s = h0.body == 0 ? 1 : -1;
-      l.c = {s * f.c[0], s * f.c[1], s * f.c[2]};
-      l.gap = gap;
-      l.on_a = {on_a.triangle, on_a.xi, on_a.eta};
-      l.on_b = {on_b.triangle, on_b.xi, on_b.eta};
-      const Vec ua = velocity_at(A, l.on_a);
-      Vec ub = velocity_at(B, l.on_b);
-      ub[0] += pair.dvx;
-      const double lambda = std::max(
-          0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
-          1.0 / (A.radius + B.radius));
-      add_link(l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
-               unit_normal(A, on_a.triangle, sa), out);
+    std::sort(entries.begin(), entries.end(), [](const Entry& x, const Entry& y) {
+      return std::tie(x.u, x.v, x.body, x.t) < std::tie(y.u, y.v, y.body, y.t);
+    });
+    // On each line, the triangles whose extent comes within a link of one of the other body's:
+    // only their crossings can be within a link of the other body's (gaps and overlaps alike).
+    PairList::Family& out = list.family[fi];
+    std::map<std::pair<int, std::int32_t>, std::uint32_t> index;
+    for (std::size_t i = 0; i < entries.size();) {
+      std::size_t j = i;
+      while (j < entries.size() && entries[j].u == entries[i].u && entries[j].v == entries[i].v)
+        ++j;
+      const auto begin = std::uint32_t(out.entries.size());
+      for (std::size_t k = i; k < j; ++k) {
+        bool near = false;
+        for (std::size_t m = i; m < j && !near; ++m)
+          near =
+              entries[m].body != entries[k].body &&
+              std::max({0.0, entries[m].lo - entries[k].hi, entries[k].lo - entries[m].hi}) * len <
+                  kLink;
+        if (!near) continue;
+        const std::pair<int, std::int32_t> key{entries[k].body, entries[k].t};
+        const auto [it, fresh] = index.emplace(key, std::uint32_t(out.triangles.size()));
+        if (fresh) out.triangles.push_back(key);
+        out.entries.push_back(it->second);
+      }
+      const auto end = std::uint32_t(out.entries.size());
+      if (end > begin) out.lines.push_back({entries[i].u, entries[i].v, begin, end});
+      i = j;
     }
+  }
+}
+
+void NearContact::link_listed(const std::vector<Surface>& bodies, const Pair& pair, long step,
+                              PairList& list, Found& out) const {
+  const Surface &A = bodies[pair.a], &B = bodies[pair.b];
+  const Bounds keep = box_of(extent_[pair.a])
+                          .grown(kLink)
+                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink));
+  if (!list.built) {
+    build_list(bodies, pair, list);
+    out.list_built = true;
+  }
+  for (int a = 0; a < 3; ++a)
+    if (keep.lo[a] > keep.hi[a]) return;
+  ++out.summary.pairs;
+  const double sign[2] = {orientation_[pair.a], orientation_[pair.b]};
+  const Vec zero{0, 0, 0};
+  std::vector<Hit> hits;
+  std::vector<Projected> projected;
+  for (std::size_t fi = 0; fi < kFamilies.size(); ++fi) {
+    const LineFamily& f = kFamilies[fi];
+    const PairList::Family& fam = list.family[fi];
+    projected.clear();
+    for (const auto& [body, t] : fam.triangles)
+      projected.push_back(
+          project(body == 0 ? A : B, std::size_t(t), body == 0 ? zero : pair.shift, sign[body], f));
+    for (const PairList::Line& line : fam.lines) {
+      ++out.list_lines;
+      hits.clear();
+      for (std::uint32_t k = line.begin; k < line.end; ++k) {
+        const std::uint32_t i = fam.entries[k];
+        const Projected& q = projected[i];
+        const auto [body, t] = fam.triangles[i];
+        if (crosses_any(q)) crossing(q, line.u, line.v, body, std::size_t(t), f, keep, hits);
+      }
+      if (hits.size() < 2) continue;
+      std::sort(hits.begin(), hits.end(), before);
+      gaps_on_lines(hits, int(fi), pair, A, B, step, out);
+    }
+  }
+}
+
+void NearContact::gaps_on_lines(const std::vector<Hit>& hits, int family, const Pair& pair,
+                                const Surface& A, const Surface& B, long step, Found& out) const {
+  const LineFamily& f = kFamilies[std::size_t(family)];
+  const double sa = orientation_[pair.a];
+  const double len = length(f.c);
+  for (std::size_t k = 0; k + 1 < hits.size(); ++k) {
+    const Hit &h0 = hits[k], &h1 = hits[k + 1];
+    if (h0.u != h1.u || h0.v != h1.v || h0.body == h1.body) continue;
+    const double gap = (h1.s - h0.s) * len;
+    if (!h0.exits || h1.exits) {
+      // Between the two crossings the line is inside one body while it crosses the other.
+      // Judged below a link only: the candidates are those within a link of the other body
+      // (NearGrid), so two crossings further apart may have had a crossing between them left
+      // out; an overlap starts shallow (a surface moves a few hundredths a step) and is caught
+      // there.
+      if (gap > 1e-9 && gap < kLink)
+        throw NumericalInstability(
+            "particle overlap", step,
+            "particles " + std::to_string(pair.a) + " and " + std::to_string(pair.b),
+            "their surfaces cross each other by " + std::to_string(gap) +
+                " lattice units along a lattice line near (" + std::to_string(h0.point[0]) + ", " +
+                std::to_string(h0.point[1]) + ", " + std::to_string(h0.point[2]) +
+                "): the near-contact forces did not keep them apart; lower the velocity scale "
+                "of the scene, raise contact.velocity_scale, or shorten the step");
+      continue;
+    }
+    if (gap >= len) continue;
+    const Hit& on_a = h0.body == 0 ? h0 : h1;
+    const Hit& on_b = h0.body == 0 ? h1 : h0;
+    ContactLink l;
+    l.a = std::uint32_t(pair.a);
+    l.b = std::uint32_t(pair.b);
+    const int s = h0.body == 0 ? 1 : -1;
+    l.c = {s * f.c[0], s * f.c[1], s * f.c[2]};
+    l.gap = gap;
+    l.on_a = {on_a.triangle, on_a.xi, on_a.eta};
+    l.on_b = {on_b.triangle, on_b.xi, on_b.eta};
+    const Vec ua = velocity_at(A, l.on_a);
+    Vec ub = velocity_at(B, l.on_b);
+    ub[0] += pair.dvx;
+    const double lambda =
+        std::max(0.5 * (curvature(pair.a, A, on_a.triangle) + curvature(pair.b, B, on_b.triangle)),
+                 1.0 / (A.radius + B.radius));
+    add_link(l, sub(ua, ub), lambda, std::min(A.radius, B.radius),
+             unit_normal(A, on_a.triangle, sa), out);
   }
 }
 
@@ -792,9 +1110,7 @@ void NearContact::link_wall(const std::vector<Surface>& bodies, std::size_t p, s
     if (f.c[A] == 0) continue;
     hits.clear();
     for (std::size_t t : tris) rasterise(S, t, zero, sign, 0, f, keep, hits);
-    std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) {
-      return std::tie(x.u, x.v, x.s) < std::tie(y.u, y.v, y.s);
-    });
+    std::sort(hits.begin(), hits.end(), before);
     // The direction along the line (+1: along +c) that heads for the wall.
     const int toward = (W.side == 0) == (f.c[A] < 0) ? 1 : -1;
     const double len = std::sqrt(double(f.c[0] * f.c[0] + f.c[1] * f.c[1] + f.c[2] * f.c[2]));

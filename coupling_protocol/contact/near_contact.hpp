@@ -47,6 +47,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -71,6 +72,12 @@ struct ContactSettings {
   bool continuous = false;
   double tolerance = 1e-6;           ///< t + 1 iteration: |F_k - F_{k-1}| <= tol max(|F_k|, A_c)
   std::int64_t max_iterations = 50;  ///< t + 1 iteration: most re-solves per step
+  /// Candidate lists (ours, not the paper's: a cache): the lattice lines where each close pair's
+  /// gaps can be are listed once, with this margin (lattice units) for the surfaces' motion, and
+  /// tested each evaluation until a surface node has moved `skin` since; 0 searches from scratch
+  /// every evaluation. The links are the same either way (NearContact.CandidateListsGiveTheLinksOf
+  /// TheSearchFromScratch).
+  double skin = 0.1;
 };
 
 /// Adds the optional [contact] section to a schema.
@@ -145,6 +152,17 @@ struct Extent {
   double reach = 0.0;
 };
 
+namespace detail {
+struct Hit;  ///< where one lattice line crosses one triangle (near_contact.cpp)
+}
+
+/// How the candidate lists served the evaluations so far (NearContact::lists()).
+struct ListCounts {
+  std::int64_t evaluations = 0;  ///< of pairs, listed (skin > 0)
+  std::int64_t builds = 0;       ///< of which built anew (first meeting, or a surface moved a skin)
+  std::int64_t lines = 0;        ///< lattice lines tested, summed over the listed evaluations
+};
+
 class NearContact {
  public:
   /// `viscosity` mu (lattice units); `velocity_scale` the scene's U when settings give none.
@@ -157,6 +175,7 @@ class NearContact {
   const std::vector<ContactLink>& evaluate(const std::vector<Surface>& bodies, long step);
   const ContactSummary& summary() const { return summary_; }
   const ContactSettings& settings() const { return settings_; }
+  const ListCounts& lists() const { return counts_; }
   double contact_scale(double radius) const;  ///< A_c for a pair whose R is `radius`
 
   /// Total force on body p of the last evaluation (walls excluded).
@@ -172,14 +191,27 @@ class NearContact {
 
  private:
   struct Pair;
+  struct PairList;  ///< one pair's candidate lines (near_contact.cpp)
+  struct Lists;     ///< every pair's, and the bodies' anchors
   /// What one pair (or body and wall) gave: its links in search order and their summary.
   struct Found {
     std::vector<ContactLink> links;
     ContactSummary summary;
+    bool list_built = false;      ///< its candidate list was built for this evaluation
+    std::int64_t list_lines = 0;  ///< lines of its list tested
   };
   void find_pairs(const std::vector<Surface>& bodies, std::vector<Pair>& pairs) const;
   /// Thread-safe once sign_of has been asked for both bodies (link_pair reads orientation_).
   void link_pair(const std::vector<Surface>& bodies, const Pair& pair, long step, Found& out) const;
+  /// The same links from the pair's candidate lines (built first when `list` is empty).
+  void link_listed(const std::vector<Surface>& bodies, const Pair& pair, long step, PairList& list,
+                   Found& out) const;
+  void build_list(const std::vector<Surface>& bodies, const Pair& pair, PairList& list) const;
+  /// The gaps of one line family's crossings, sorted by line and along it.
+  void gaps_on_lines(const std::vector<detail::Hit>& hits, int family, const Pair& pair,
+                     const Surface& A, const Surface& B, long step, Found& out) const;
+  /// Moves each body's anchor that its nodes have left by half a skin; false where skin is 0.
+  bool track_motion(const std::vector<Surface>& bodies);
   void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step,
                  Found& out) const;
   void add_link(ContactLink l, const Vec& u_ab, double lambda, double R, const Vec& n_a,
@@ -197,6 +229,18 @@ class NearContact {
   ContactSummary summary_;
   std::size_t bodies_ = 0;
   double delta_ = 0.0;  ///< Lees-Edwards offset of this evaluation
+  /// The candidate lists: a cache, so a copy of the model starts without (and builds its own).
+  struct ListsHolder {
+    std::unique_ptr<Lists> p;
+    ListsHolder();
+    ~ListsHolder();
+    ListsHolder(const ListsHolder&);
+    ListsHolder& operator=(const ListsHolder&);
+    ListsHolder(ListsHolder&&) noexcept;
+    ListsHolder& operator=(ListsHolder&&) noexcept;
+  };
+  ListsHolder lists_;
+  ListCounts counts_;
 };
 
 }  // namespace lbfea::coupling::contact

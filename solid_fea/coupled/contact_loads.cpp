@@ -237,6 +237,15 @@ nlohmann::json ContactLoads::report() const {
   j["min_link_gap"] = fig_.min_gap < 1e300 ? nlohmann::json(fig_.min_gap) : nlohmann::json(nullptr);
   j["seconds_search_and_forces"] = fig_.search_s;
   j["seconds_resolves"] = fig_.solve_s;
+  // The candidate lists (contact.skin): pair evaluations they served, how many of those built a
+  // list anew, and the lattice lines tested per listed pair evaluation. (This run's only, not
+  // carried across a restart: a cache.)
+  const auto& lists = model_->lists();
+  j["skin"] = s.skin;
+  j["listed_pair_evaluations"] = lists.evaluations;
+  j["list_builds"] = lists.builds;
+  j["lines_per_listed_pair"] =
+      lists.evaluations > 0 ? double(lists.lines) / double(lists.evaluations) : 0.0;
   j["search_seconds_per_particle_step"] =
       fig_.steps > 0 ? fig_.search_s / double(fig_.steps) / double(scene_.size()) : 0.0;
   return j;

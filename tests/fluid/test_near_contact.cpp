@@ -439,3 +439,125 @@ TEST(NearContact, SameLinksOnOneAndTwoThreads) {
   EXPECT_EQ(s1.min_a, s2.min_a);
   EXPECT_EQ(s1.min_b, s2.min_b);
 }
+
+namespace {
+
+/// Eight spheres of a jittered cubic array (pitch 11, R = 5: gaps of 1 spacing) in a box of 22,
+/// each moving on its own: its centre on a Lissajous path of amplitude 0.2 per axis, turning about
+/// its own axis and stretched along x by up to 1 %; evaluation k is step k / 2 (each step is
+/// evaluated twice, the second time 1e-4 further on, as the t + 1 iteration does). Surfaces come
+/// within 0.3 of each other, across the periodic faces too.
+struct MovingArray {
+  std::vector<fluid::TriangleMesh> rest;
+  std::vector<Vec> base;
+  std::vector<std::vector<double>> x, v;
+  MovingArray() {
+    for (int i = 0; i < 8; ++i) {
+      const Vec j = halton(i + 5);
+      base.push_back({3.0 + 11.0 * (i & 1) + 0.2 * j[0], 3.0 + 11.0 * ((i >> 1) & 1) + 0.2 * j[1],
+                      3.0 + 11.0 * ((i >> 2) & 1) + 0.2 * j[2]});
+      rest.push_back(fluid::icosphere(3, 5.0, {0, 0, 0}));
+    }
+    x.resize(8);
+    v.resize(8);
+  }
+  std::vector<Surface> at(int k) {
+    const double t = 0.5 * (k / 2) + (k % 2) * 1e-4;
+    std::vector<Surface> out;
+    for (std::size_t i = 0; i < 8; ++i) {
+      const double ph = 0.7 * double(i);
+      const Vec c{base[i][0] + 0.2 * std::sin(0.031 * t + ph),
+                  base[i][1] + 0.2 * std::sin(0.023 * t + 2.0 * ph),
+                  base[i][2] + 0.2 * std::sin(0.017 * t + 3.0 * ph)};
+      const double th = 0.004 * t * (i % 2 ? 1.0 : -1.0), cs = std::cos(th), sn = std::sin(th);
+      const double stretch = 1.0 + 0.01 * std::sin(0.05 * t + ph);
+      const auto& r = rest[i].xyz;
+      x[i].resize(r.size());
+      v[i].assign(r.size(), 0.0);
+      for (std::size_t n = 0; n < r.size(); n += 3) {
+        const double px = stretch * r[n], py = r[n + 1];
+        x[i][n] = c[0] + cs * px - sn * py;
+        x[i][n + 1] = c[1] + sn * px + cs * py;
+        x[i][n + 2] = c[2] + r[n + 2];
+        v[i][n] = 1e-3 * std::cos(0.031 * t + ph) - 0.004 * (x[i][n + 1] - c[1]);
+        v[i][n + 1] = 1e-3 * std::cos(0.023 * t + 2.0 * ph) + 0.004 * (x[i][n] - c[0]);
+      }
+      out.push_back({x[i], v[i], rest[i].triangles, 5.0});
+    }
+    return out;
+  }
+};
+
+/// Runs the array for `evaluations` through a model with candidate lists and one searching from
+/// scratch, and requires the same links, bit for bit, and the same summary at every evaluation.
+/// Returns the lists' counts.
+coupling::contact::ListCounts same_links_as_from_scratch(const Box& box, int evaluations) {
+  MovingArray array;
+  std::vector<std::span<const std::int32_t>> topo;
+  for (const auto& m : array.rest) topo.push_back(m.triangles);
+  ContactSettings listed = lubrication_only(), scratch = lubrication_only();
+  scratch.skin = 0.0;
+  NearContact a(listed, box, kMu, 1.0, topo), b(scratch, box, kMu, 1.0, topo);
+  std::int64_t links = 0;
+  for (int k = 0; k < evaluations; ++k) {
+    const auto bodies = array.at(k);
+    const long step = k / 2;
+    const auto& la = a.evaluate(bodies, step);
+    const auto& lb = b.evaluate(bodies, step);
+    EXPECT_EQ(a.summary().pairs, b.summary().pairs) << "evaluation " << k;
+    EXPECT_EQ(a.summary().min_gap, b.summary().min_gap) << "evaluation " << k;
+    EXPECT_EQ(a.summary().min_a, b.summary().min_a) << "evaluation " << k;
+    EXPECT_EQ(a.summary().min_b, b.summary().min_b) << "evaluation " << k;
+    EXPECT_EQ(a.summary().contact_links, b.summary().contact_links) << "evaluation " << k;
+    if (la.size() != lb.size()) {
+      ADD_FAILURE() << "evaluation " << k << ": " << la.size() << " links, from scratch "
+                    << lb.size();
+      break;
+    }
+    links += std::int64_t(la.size());
+    for (std::size_t i = 0; i < la.size(); ++i) {
+      const auto &p = la[i], &q = lb[i];
+      const bool same = p.a == q.a && p.b == q.b && p.c == q.c && p.gap == q.gap &&
+                        p.on_a.triangle == q.on_a.triangle && p.on_a.xi == q.on_a.xi &&
+                        p.on_a.eta == q.on_a.eta && p.on_b.triangle == q.on_b.triangle &&
+                        p.on_b.xi == q.on_b.xi && p.on_b.eta == q.on_b.eta && p.force == q.force &&
+                        p.lubrication == q.lubrication;
+      if (!same) {
+        ADD_FAILURE() << "evaluation " << k << ", link " << i << " differs: (" << p.a << ", " << p.b
+                      << ", c " << p.c[0] << p.c[1] << p.c[2] << ", gap " << p.gap << ", triangles "
+                      << p.on_a.triangle << " " << p.on_b.triangle << ") from scratch (" << q.a
+                      << ", " << q.b << ", c " << q.c[0] << q.c[1] << q.c[2] << ", gap " << q.gap
+                      << ", triangles " << q.on_a.triangle << " " << q.on_b.triangle << ") xi "
+                      << p.on_a.xi - q.on_a.xi << " " << p.on_b.xi - q.on_b.xi << " f "
+                      << p.force[0] - q.force[0] << " l " << p.lubrication - q.lubrication;
+        return a.lists();
+      }
+    }
+  }
+  EXPECT_GT(links, 100 * evaluations) << "too few links to compare";
+  EXPECT_EQ(b.lists().evaluations, 0);  // skin 0: no lists at all
+  return a.lists();
+}
+
+}  // namespace
+
+// The candidate lists (ContactSettings::skin) are a cache: over a moving, turning, deforming
+// array in a periodic box, every evaluation gives the links of the search from scratch, bit for
+// bit, in the same order, with the same summary. The lists must also be used: each serves many
+// evaluations (the array moves up to ~0.01 a step, the skin is 0.1).
+TEST(NearContact, CandidateListsGiveTheLinksOfTheSearchFromScratch) {
+  const auto region = coupling::protocol::Region::whole({22, 22, 22}, {true, true, true});
+  const auto counts = same_links_as_from_scratch(Box::from_region(region), 400);
+  EXPECT_GT(counts.evaluations, 0);
+  EXPECT_LT(counts.builds * 4, counts.evaluations) << counts.builds << " builds";
+}
+
+// The same between Lees-Edwards y faces, where the images across them slide by U = 0.02 a step:
+// the lists of those pairs are built again every few steps, the others kept.
+TEST(NearContact, CandidateListsBetweenLeesEdwardsFaces) {
+  const auto sheared =
+      coupling::protocol::Region::whole({22, 22, 22}, {true, false, true}, {false, true, false});
+  const auto counts = same_links_as_from_scratch(Box::from_region(sheared, {}, 0.02), 400);
+  EXPECT_GT(counts.evaluations, 0);
+  EXPECT_LT(counts.builds * 4, counts.evaluations) << counts.builds << " builds";
+}
