@@ -94,6 +94,9 @@ class FluidParticipant {
   double wait_s_ = 0.0, step_s_ = 0.0, link_s_ = 0.0;
   double first_link_s_ = 0.0;  ///< the first update of this process (all link lists built anew)
   bool first_update_done_ = false;
+  /// The link work by stage, this process's updates after its first (not checkpointed: timing).
+  UpdateSeconds stages_;
+  double forces_s_ = 0.0, publish_s_ = 0.0;
   std::int64_t repeats_ = 0, coupling_steps_ = 0;
 };
 
@@ -243,10 +246,19 @@ std::uint32_t FluidParticipant::take_surfaces() {
     throw;
   }
   t0 = clock_type::now();
+  const UpdateSeconds before = boundary_->update_seconds();
   const BoundaryUpdate u = boundary_->update(*solver_, surfaces_->states());
   const double took = since(t0);
   link_s_ += took;
   if (!first_update_done_) first_link_s_ = took;
+  if (first_update_done_) {
+    const UpdateSeconds& after = boundary_->update_seconds();
+    stages_.enclose += after.enclose - before.enclose;
+    stages_.refill += after.refill - before.refill;
+    stages_.find += after.find - before.find;
+    stages_.settle += after.settle - before.settle;
+    stages_.install += after.install - before.install;
+  }
   first_update_done_ = true;
   links_.note(u);
   if (!initialised_) initialise(u);
@@ -279,6 +291,7 @@ void FluidParticipant::lattice_steps() {
   const auto t0 = clock_type::now();
   traffic_.start(*boundary_);
   link_s_ += since(t0);
+  forces_s_ += since(t0);
   for (std::int64_t sub = 0; sub < k_; ++sub) {
     const auto t0 = clock_type::now();
     solver_->advance(1);
@@ -287,6 +300,7 @@ void FluidParticipant::lattice_steps() {
     const auto t1 = clock_type::now();
     traffic_.accumulate(*boundary_, *solver_, long(k_));
     link_s_ += since(t1);
+    forces_s_ += since(t1);
     const long done = solver_->time();
     if (done % setup_.check_interval == 0) check();
     ctx_.status.update(done);
@@ -300,6 +314,7 @@ void FluidParticipant::publish_tractions() {
   const auto t1 = clock_type::now();
   traffic_.publish(*boundary_, *scene_, surfaces_->states(), slot);
   link_s_ += since(t1);
+  publish_s_ += since(t1);
   ep_->publish_tractions(std::uint32_t(k_));
 }
 
@@ -343,6 +358,15 @@ coupling::RunResult FluidParticipant::report() {
   m["seconds_lattice"] = step_s_;
   m["seconds_links"] = link_s_;
   m["seconds_links_first_update"] = first_link_s_;
+  m["seconds_links_by_stage"] = {
+      {"enclose_and_flags", stages_.enclose}, {"refill", stages_.refill},
+      {"find_cut_links", stages_.find},       {"settle_shared_links", stages_.settle},
+      {"install", stages_.install},           {"link_forces", forces_s_},
+      {"spread_and_publish", publish_s_}};
+  m["seconds_links_by_stage_meaning"] =
+      "this process's link work after its first update, by stage (the updates' stages, the link "
+      "forces accumulated each lattice step, their spreading and writing to the exchange); not "
+      "carried across a restart";
   m["seconds_waiting_for_solid"] = wait_s_;
   m.update(proto::scheme_metrics(
       cfg_, coupling_steps_ > 0 ? 1.0 + double(repeats_) / double(coupling_steps_) : 1.0));

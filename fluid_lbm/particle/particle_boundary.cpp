@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -106,6 +107,13 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
       throw std::invalid_argument("particle boundary: one velocity per surface node expected");
   const bool first = !initialised_;
   const std::ptrdiff_t n_particles = std::ptrdiff_t(specs_.size());
+  using clock = std::chrono::steady_clock;
+  auto mark = clock::now();
+  const auto lap = [&](double& into) {
+    const auto now = clock::now();
+    into += std::chrono::duration<double>(now - mark).count();
+    mark = now;
+  };
   // Particles are treated in parallel (each writes its own State; results are put together in
   // particle order, so they do not depend on the thread count).
   const bool parallel = n_particles > 1;
@@ -175,13 +183,17 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     std::swap(st.inside, st.enclosed);
   }
 
+  lap(seconds_.enclose);
+
   // 3. Refill the nodes solid particles uncovered.
   if (!first)
     for (std::size_t p = 0; p < specs_.size(); ++p)
       if (specs_[p].kind == ParticleKind::Solid && !state_[p].gone.empty())
         refill(solver, p, seen[p], u);
 
-        // 4. The links of every surface, u_b interpolated at each crossing.
+  lap(seconds_.refill);
+
+  // 4. The links of every surface, u_b interpolated at each crossing.
 #pragma omp parallel for schedule(dynamic) if (parallel)
   for (std::ptrdiff_t p = 0; p < n_particles; ++p) find_links(std::size_t(p), seen[std::size_t(p)]);
   for (const State& st : state_) {
@@ -193,7 +205,9 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // surfaces must stay a lattice spacing apart along every lattice line through a fluid node
   // between them. With the model, a link that grazes one surface on its way into another (gaps of
   // a fraction of a spacing) bounces back from the surface it meets first.
+  lap(seconds_.find);
   u.shared = settle_close_links(close, solver.time());
+  lap(seconds_.settle);
 
   // 5. Install them: link k of the solver's list is particle p's link k - offset(p).
   // The mass the links' moving-wall terms give the fluid per step, summed per particle (in
@@ -231,6 +245,7 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   solver.set_node_mask(any_solid_ ? &mask_ : nullptr);
   if (!inside_.empty()) solver.set_membrane_inside(&inside_);
   initialised_ = true;
+  lap(seconds_.install);
   return u;
 }
 

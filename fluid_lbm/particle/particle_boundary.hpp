@@ -99,6 +99,18 @@ using coupling::protocol::Spreading;
 /// convention above). The one place (2.13) is evaluated: loads, link traffic and output use it.
 std::array<double, 3> link_force(int dir, double momentum, double scale = 1.0);
 
+/// Wall time of update()'s stages, summed over the updates (seconds; bench-suspension's link
+/// breakdown).
+struct UpdateSeconds {
+  double enclose =
+      0.0;              ///< nodes each surface encloses, overlap check, solid masks, membrane flags
+  double refill = 0.0;  ///< nodes solid particles uncovered
+  double find = 0.0;    ///< the cut links of every surface (LinkTracker), u_b at each crossing
+  double settle = 0.0;  ///< links two surfaces share (settle_close_links)
+  double install = 0.0;  ///< the links' mass rate and their installation in the solver
+  double total() const { return enclose + refill + find + settle + install; }
+};
+
 class ParticleBoundary {
  public:
   ParticleBoundary(const FluidParams& fluid, std::vector<ParticleSpec> particles);
@@ -139,8 +151,9 @@ class ParticleBoundary {
   const std::vector<std::int64_t>& enclosed(std::size_t p) const { return state_[p].inside; }
   /// Particle p's links as of the last update (the solver's link list holds them in this order).
   std::span<const LinkCut> cuts(std::size_t p) const;
-  double mass_added() const { return mass_added_; }      ///< since the first update
-  double mass_removed() const { return mass_removed_; }  ///< since the first update
+  const UpdateSeconds& update_seconds() const { return seconds_; }  ///< all updates so far
+  double mass_added() const { return mass_added_; }                 ///< since the first update
+  double mass_removed() const { return mass_removed_; }             ///< since the first update
   /// Call after each solver step: adds the mass the installed links' moving-wall terms (2.14)
   /// gave the fluid, sum over links of -6 w_i c_i . u_b. Over a closed surface whose every lattice
   /// line has an entry and an exit link this is zero for a rigid motion; a lattice line that
@@ -230,6 +243,7 @@ class ParticleBoundary {
   bool any_solid_ = false;
   bool allow_close_ = false;
   double mass_added_ = 0.0, mass_removed_ = 0.0;
+  UpdateSeconds seconds_;
   double link_mass_rate_ = 0.0, mass_links_ = 0.0;
   bool crossed_face_ =
       false;  ///< a link went through a Lees-Edwards face since the last correction

@@ -42,12 +42,26 @@ void check_contact_case(const coupling::Case& c, const proto::FlowScales& flow) 
         "give U (lattice units), e.g. the settling velocity or the particles' approach speed");
 }
 
+namespace {
+// The t + 1 iteration's first relaxation: the whole first correction. The force depends weakly on
+// a step's motion where it is lubrication (a gap changes by a few hundredths a step), so the plain
+// fixed point contracts fast and halving its first step only costs an iteration; where the contact
+// exponential makes it stiff, Aitken's factor takes over from the second correction. Measured
+// against omega_0 = 0.5 (same binary, lbfea run of each case): head_on_collision 3.32 against 3.98
+// re-solves per step with links (at most 4 against 6), pair_passing_capsules 4.79 against 5.27,
+// pair_passing 14.7 against 16.1 (692 against 760 steps at contact.max_iterations, the paper's
+// jump law), the packed 50-RBC bench-suspension row 3.01 against 3.74; the outcomes within the
+// iteration's tolerance (pair_passing's lateral shift 1.3845 against 1.3835, of the spread the
+// jump law gives, near_contact.hpp).
+constexpr double kFirstRelaxation = 1.0;
+}  // namespace
+
 ContactLoads::ContactLoads(const coupling::Case& c, const CoupledScene& scene,
                            const proto::FlowScales& flow, LoadSettings spreading)
     : scene_(scene),
       spreading_(spreading),
-      iteration_(
-          {contact::read_contact(c).tolerance, contact::read_contact(c).max_iterations, 0.5}) {
+      iteration_({contact::read_contact(c).tolerance, contact::read_contact(c).max_iterations,
+                  kFirstRelaxation}) {
   const contact::ContactSettings s = contact::read_contact(c);
   forces_.resize(std::size_t(scene.size()));
   long offset = 0;
@@ -238,14 +252,15 @@ nlohmann::json ContactLoads::report() const {
   j["seconds_search_and_forces"] = fig_.search_s;
   j["seconds_resolves"] = fig_.solve_s;
   // The candidate lists (contact.skin): pair evaluations they served, how many of those built a
-  // list anew, and the lattice lines tested per listed pair evaluation. (This run's only, not
-  // carried across a restart: a cache.)
+  // list anew, and the lattice lines tested per listed pair evaluation. A cache's figures, of this
+  // process only (a restarted run builds its lists again).
   const auto& lists = model_->lists();
-  j["skin"] = s.skin;
-  j["listed_pair_evaluations"] = lists.evaluations;
-  j["list_builds"] = lists.builds;
-  j["lines_per_listed_pair"] =
-      lists.evaluations > 0 ? double(lists.lines) / double(lists.evaluations) : 0.0;
+  j["candidate_lists_this_process"] = {
+      {"skin", s.skin},
+      {"pair_evaluations", lists.evaluations},
+      {"builds", lists.builds},
+      {"lines_per_pair_evaluation",
+       lists.evaluations > 0 ? double(lists.lines) / double(lists.evaluations) : 0.0}};
   j["search_seconds_per_particle_step"] =
       fig_.steps > 0 ? fig_.search_s / double(fig_.steps) / double(scene_.size()) : 0.0;
   return j;

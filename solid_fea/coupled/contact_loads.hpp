@@ -7,10 +7,11 @@
 // unstable for approaching deformable particles, and solving the fluid and the solid together is
 // too costly; so, inside the solid step, with the fluid's loads F^(B) t+1/2 fixed:
 //   dF_0 = dF(state at t);  repeat: step from t under F^(B) + dF_k -> trial state at t + 1,
-//   dF(trial) is the answer; Aitken-relaxed (coupling_protocol/interface/interface_iteration.hpp)
-//   until |dF(trial) - dF_k| <= contact.tolerance max(|dF(trial)|, A_c), at most
-//   contact.max_iterations (A_c = 6 pi mu R U of the smallest particle: the floor where the
-//   dashpot's force passes through zero as a pair turns from closing to opening).
+//   dF(trial) is the answer; Aitken-relaxed (coupling_protocol/interface/interface_iteration.hpp,
+//   the first correction taken whole: omega_0 = 1, kFirstRelaxation) until |dF(trial) - dF_k| <=
+//   contact.tolerance max(|dF(trial)|, A_c), at most contact.max_iterations (A_c = 6 pi mu R U of
+//   the smallest particle: the floor where the dashpot's force passes through zero as a pair turns
+//   from closing to opening).
 // Each iteration is one Newmark step of every particle: K' is factorised once per type, so it is a
 // re-solve. A step with no pair within a link at t costs the pair search only (one plain step).
 // Velocity scale of A_c: contact.velocity_scale, else the shear rate times the largest particle

@@ -57,7 +57,9 @@ SCENES = [
                                                     "fluid.nz=24", "solid.type.radius=4.0",
                                                     "solid.particle.position=[12.0,23.0,12.0]"], 75),
 ]
-TIMING = ("seconds", "mlups", "wall", "wait")
+# Figures a restart need not reproduce: timings, and what one process's caches did (the near-contact
+# candidate lists are built again after a restart: near_contact.candidate_lists_this_process).
+TIMING = ("seconds", "mlups", "wall", "wait", "this_process")
 
 
 def check(name, ok, text):
