@@ -26,9 +26,8 @@ class LinkTraffic {
 
  private:
   std::vector<std::array<double, 3>> acc_;  ///< per link, forces summed over the k steps / k
-  std::vector<coupling::protocol::Link> links_;
-  std::vector<std::size_t> first_;  ///< per particle: its first link's index in acc_
-  bool fresh_ = true;               ///< no step accumulated since start()
+  std::vector<std::size_t> first_;          ///< per particle: its first link's index in acc_
+  bool fresh_ = true;                       ///< no step accumulated since start()
 };
 
 }  // namespace lbfea::fluid

@@ -212,23 +212,8 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // 5. Install them: link k of the solver's list is particle p's link k - offset(p).
   // The mass the links' moving-wall terms give the fluid per step, summed per particle (in
   // parallel) and then over particles in order.
-  std::vector<double> rate(specs_.size(), 0.0);
-  std::vector<std::uint8_t> crossed(specs_.size(), 0);
-#pragma omp parallel for schedule(dynamic) if (parallel)
-  for (std::ptrdiff_t p = 0; p < n_particles; ++p)
-    for (const MovingLink& l : state_[std::size_t(p)].links)
-      // A link through a Lees-Edwards face is booked as none: its two ends are different
-      // crossings (the image is displaced by Delta) seen in frames U apart, whose moving-wall
-      // terms do not cancel as a crossing's two links do elsewhere, while the faces' Galilean
-      // transform of the populations that do cross makes up for them (measured: summing them put
-      // the books 0.2 % off the fluid's mass in 3000 steps of a capsule across the face, leaving
-      // them out 3e-6).
-      if (through_shear_face(l))
-        crossed[std::size_t(p)] = 1;
-      else
-        rate[std::size_t(p)] -=
-            6.0 * weight(l.dir) *
-            (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
+  // (Each particle's rate was found with its links, in find_links, or again where settling
+  // dropped some.)
   std::vector<std::span<const MovingLink>> parts(specs_.size());
   std::size_t offset = 0;
   link_mass_rate_ = 0.0;
@@ -237,8 +222,8 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
     st.offset = offset;
     offset += st.links.size();
     parts[p] = st.links;
-    link_mass_rate_ += rate[p];
-    crossed_face_ = crossed_face_ || crossed[p] != 0;
+    link_mass_rate_ += st.mass_rate;
+    crossed_face_ = crossed_face_ || st.crossed_face;
   }
   u.links = std::int64_t(offset);
   solver.set_moving_link_parts(parts);
@@ -394,6 +379,27 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   if (st.images.copies() > 1) {
     const std::int32_t real = std::int32_t(s.triangles.size() / 3) / st.images.copies();
     for (LinkCut& cut : st.cuts) cut.triangle %= real;
+  }
+  link_mass_rate(st);  // while its links are in cache
+}
+
+double ParticleBoundary::mass_term(const MovingLink& l) const {
+  // A link through a Lees-Edwards face is booked as none: its two ends are different crossings
+  // (the image is displaced by Delta) seen in frames U apart, whose moving-wall terms do not
+  // cancel as a crossing's two links do elsewhere, while the faces' Galilean transform of the
+  // populations that do cross makes up for them (measured: summing them put the books 0.2 % off
+  // the fluid's mass in 3000 steps of a capsule across the face, leaving them out 3e-6).
+  if (through_shear_face(l)) return 0.0;
+  return -6.0 * weight(l.dir) *
+         (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
+}
+
+void ParticleBoundary::link_mass_rate(State& st) const {
+  st.mass_rate = 0.0;
+  st.crossed_face = false;
+  for (const MovingLink& l : st.links) {
+    st.crossed_face = st.crossed_face || through_shear_face(l);
+    st.mass_rate += mass_term(l);
   }
 }
 
@@ -562,6 +568,11 @@ std::int64_t ParticleBoundary::settle_close_links(
     generation_ = 1;
   }
   const std::uint64_t stamp = std::uint64_t(generation_) << 32;
+  // With the near-contact model two surfaces may come closer than a spacing, and only links of
+  // one direction at one node need settling (a node between the two surfaces, with opposite
+  // links, is judged only without the model): flag those alone. (Between packed cells most nodes
+  // in a gap of one or two spacings have opposite links: bench-suspension's settle stage.)
+  const std::uint64_t opposite_counts = allow_close_ ? 0 : ~std::uint64_t(0);
   std::vector<std::vector<std::int64_t>> flagged(n);
   const std::ptrdiff_t m = std::ptrdiff_t(involved.size());
 #pragma omp parallel for schedule(dynamic)
@@ -574,7 +585,7 @@ std::int64_t ParticleBoundary::settle_close_links(
       do {
         mine = (old & ~0xffffffffull) == stamp ? old : stamp;
       } while (!entry.compare_exchange_weak(old, mine | bit, std::memory_order_relaxed));
-      if (mine & (bit | opp)) flagged[p].push_back(l.node);
+      if (mine & (bit | (opp & opposite_counts))) flagged[p].push_back(l.node);
     }
   }
 
@@ -645,6 +656,7 @@ std::int64_t ParticleBoundary::settle_close_links(
     for (std::size_t k = 0; k < st.cuts.size(); ++k) {
       if (d < drop[p].size() && drop[p][d] == k) {
         ++d;
+        st.mass_rate -= mass_term(st.links[k]);  // no longer its link (a few per particle)
         continue;
       }
       st.cuts[w] = st.cuts[k];

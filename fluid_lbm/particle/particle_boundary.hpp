@@ -200,7 +200,13 @@ class ParticleBoundary {
     std::vector<std::int64_t> enclosed, added, gone;
     std::vector<std::int32_t> kept;
     BoundaryUpdate u;
+    double mass_rate = 0.0;     ///< of its links' moving-wall terms (link_mass_rate)
+    bool crossed_face = false;  ///< one of its links goes through a Lees-Edwards face
   };
+  /// Particle p's mass rate and face crossing from its links (st.mass_rate, st.crossed_face).
+  void link_mass_rate(State& st) const;
+  /// One link's moving-wall mass per step, -6 w_i c_i . u_b (0 through a Lees-Edwards face).
+  double mass_term(const MovingLink& l) const;
   /// Finds, filters and installs particle p's links (section 2.3 rules below); thread-safe for
   /// distinct p once the masks are current.
   void find_links(std::size_t p, const SurfaceState& s);
