@@ -933,6 +933,7 @@ void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pai
     double lo, hi;  ///< the triangle's extent along the line, in links, grown
   };
   std::vector<Entry> entries;
+  std::vector<std::int32_t> slot[2];
   const Vec zero{0, 0, 0};
   for (std::size_t fi = 0; fi < kFamilies.size(); ++fi) {
     const LineFamily& f = kFamilies[fi];
@@ -964,7 +965,9 @@ void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pai
     // On each line, the triangles whose extent comes within a link of one of the other body's:
     // only their crossings can be within a link of the other body's (gaps and overlaps alike).
     PairList::Family& out = list.family[fi];
-    std::map<std::pair<int, std::int32_t>, std::uint32_t> index;
+    // Each triangle's index in out.triangles (-1: not yet there), per body.
+    for (int body = 0; body < 2; ++body)
+      slot[body].assign((body == 0 ? A : B).triangles.size() / 3, -1);
     for (std::size_t i = 0; i < entries.size();) {
       std::size_t j = i;
       while (j < entries.size() && entries[j].u == entries[i].u && entries[j].v == entries[i].v)
@@ -978,10 +981,12 @@ void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pai
               std::max({0.0, entries[m].lo - entries[k].hi, entries[k].lo - entries[m].hi}) * len <
                   kLink;
         if (!near) continue;
-        const std::pair<int, std::int32_t> key{entries[k].body, entries[k].t};
-        const auto [it, fresh] = index.emplace(key, std::uint32_t(out.triangles.size()));
-        if (fresh) out.triangles.push_back(key);
-        out.entries.push_back(it->second);
+        std::int32_t& at = slot[entries[k].body][std::size_t(entries[k].t)];
+        if (at < 0) {
+          at = std::int32_t(out.triangles.size());
+          out.triangles.emplace_back(entries[k].body, entries[k].t);
+        }
+        out.entries.push_back(std::uint32_t(at));
       }
       const auto end = std::uint32_t(out.entries.size());
       if (end > begin) out.lines.push_back({entries[i].u, entries[i].v, begin, end});
