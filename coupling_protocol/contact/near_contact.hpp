@@ -37,12 +37,14 @@
 // A_c = 6 pi mu R U_scale with R = min(R_a, R_b) (the wall's R is the particle's).
 // The paper's contact term jumps by A_c where a link's gap crosses g_c, so the t + 1 force of
 // (2.19) need not exist: a link whose gap sits at g_c is pushed out with the force and falls back
-// in without it. Measured on cases/pair_passing.toml (two rigid spheres passing in shear): 24 % of
-// the steps with links end at contact.max_iterations, their force within 2.4 A_c of consistent, the
-// trajectories unchanged (lateral shift 1.3835 against 1.3831 at a 1000 times looser tolerance);
-// with contact.continuous = true every step converges, in 5.3 re-solves on average (max 11), and
-// the spheres come closer (smallest gap 0.017 instead of 0.051 lattice units, R = 5): the law is
-// the paper's by default and the continuous one is there for stability experiments.
+// in without it. Measured on cases/pair_passing.toml (two rigid spheres passing in shear): 22 % of
+// the steps with links (692 of 3138) end at contact.max_iterations, their force within 2.7 A_c of
+// consistent, the trajectories unchanged (lateral shift 1.3845); with contact.continuous = true
+// every step converges, in 4.3 re-solves on average (max 8), and the spheres come closer (smallest
+// centre gap - 2R 0.017 instead of 0.051 lattice units, R = 5): the law is the paper's by default
+// and the continuous one is there for stability experiments. (Figures with the iteration's
+// omega_0 = 1, solid/coupled/contact_loads.cpp. With 0.5 they were 24 %, 2.4 A_c, a shift of
+// 1.3835 (1.3831 at a 1000 times looser tolerance), and 5.3 re-solves, max 11.)
 #pragma once
 
 #include <array>

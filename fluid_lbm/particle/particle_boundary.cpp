@@ -212,8 +212,8 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // 5. Install them: link k of the solver's list is particle p's link k - offset(p).
   // The mass the links' moving-wall terms give the fluid per step, summed per particle (in
   // parallel) and then over particles in order.
-  // (Each particle's rate was found with its links, in find_links, or again where settling
-  // dropped some.)
+  // (Each particle's rate was summed with its links in find_links, less the terms of the links
+  // settling dropped.)
   std::vector<std::span<const MovingLink>> parts(specs_.size());
   std::size_t offset = 0;
   link_mass_rate_ = 0.0;
@@ -398,8 +398,8 @@ void ParticleBoundary::link_mass_rate(State& st) const {
   st.mass_rate = 0.0;
   st.crossed_face = false;
   for (const MovingLink& l : st.links) {
-    st.crossed_face = st.crossed_face || through_shear_face(l);
-    st.mass_rate += mass_term(l);
+    if (through_shear_face(l)) st.crossed_face = true;
+    st.mass_rate += mass_term(l);  // 0 for those
   }
 }
 
