@@ -445,8 +445,9 @@ namespace {
 /// Eight spheres of a jittered cubic array (pitch 11, R = 5: gaps of 1 spacing) in a box of 22,
 /// each moving on its own: its centre on a Lissajous path of amplitude 0.2 per axis, turning about
 /// its own axis and stretched along x by up to 1 %; evaluation k is step k / 2 (each step is
-/// evaluated twice, the second time 1e-4 further on, as the t + 1 iteration does). Surfaces come
-/// within 0.3 of each other, across the periodic faces too.
+/// evaluated twice, the second time 1e-4 further on, as the t + 1 iteration does). Neighbours stay
+/// within a link of each other, across the periodic faces too (smallest link-wise gap 0.56 over the
+/// 400 evaluations of the periodic run; some 120 links an evaluation).
 struct MovingArray {
   std::vector<fluid::TriangleMesh> rest;
   std::vector<Vec> base;
