@@ -169,6 +169,11 @@ struct Bounds {
       if (lo[a] > o.hi[a] || o.lo[a] > hi[a]) return false;
     return true;
   }
+  bool empty() const {
+    for (int a = 0; a < 3; ++a)
+      if (lo[a] > hi[a]) return true;
+    return false;
+  }
   bool contains(const Vec& p) const {
     for (int a = 0; a < 3; ++a)
       if (p[a] < lo[a] || p[a] > hi[a]) return false;
@@ -594,32 +599,7 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
     sign_of(bodies, pair.a);
     sign_of(bodies, pair.b);
   }
-  std::vector<PairList*> listed(pairs.size(), nullptr);
-  if (track_motion(bodies)) {
-    Lists& L = *lists_.p;
-    const long now = ++L.evaluation;
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const Pair& q = pairs[k];
-      PairList& list =
-          L.pairs[{std::int64_t(q.a), std::int64_t(q.b), q.image[0], q.image[1], q.image[2]}];
-      list.last_used = now;
-      const double offset = q.image[1] != 0 ? std::abs(delta_ - list.delta) : 0.0;
-      if (list.built && (list.epoch_a != L.epoch[q.a] || list.epoch_b != L.epoch[q.b] ||
-                         L.moved[q.a] + list.moved_a > settings_.skin ||
-                         L.moved[q.b] + list.moved_b + offset > settings_.skin))
-        list.built = false;
-      if (!list.built) {
-        list.epoch_a = L.epoch[q.a];
-        list.epoch_b = L.epoch[q.b];
-        list.moved_a = L.moved[q.a];
-        list.moved_b = L.moved[q.b];
-        list.delta = delta_;
-      }
-      listed[k] = &list;
-    }
-    // Lists of pairs no longer close go after a few evaluations unused.
-    std::erase_if(L.pairs, [&](const auto& e) { return e.second.last_used < now - 8; });
-  }
+  const std::vector<PairList*> listed = lists_for(bodies, pairs);
   std::vector<Found> found(pairs.size());
   std::vector<std::exception_ptr> failed(pairs.size());
   const std::ptrdiff_t n_pairs = std::ptrdiff_t(pairs.size());
@@ -652,6 +632,36 @@ const std::vector<ContactLink>& NearContact::evaluate(const std::vector<Surface>
       take(f);
     }
   return links_;
+}
+
+std::vector<NearContact::PairList*> NearContact::lists_for(const std::vector<Surface>& bodies,
+                                                           const std::vector<Pair>& pairs) {
+  std::vector<PairList*> listed(pairs.size(), nullptr);
+  if (!track_motion(bodies)) return listed;
+  Lists& L = *lists_.p;
+  const long now = ++L.evaluation;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const Pair& q = pairs[k];
+    PairList& list =
+        L.pairs[{std::int64_t(q.a), std::int64_t(q.b), q.image[0], q.image[1], q.image[2]}];
+    list.last_used = now;
+    const double offset = q.image[1] != 0 ? std::abs(delta_ - list.delta) : 0.0;
+    if (list.built && (list.epoch_a != L.epoch[q.a] || list.epoch_b != L.epoch[q.b] ||
+                       L.moved[q.a] + list.moved_a > settings_.skin ||
+                       L.moved[q.b] + list.moved_b + offset > settings_.skin))
+      list.built = false;
+    if (!list.built) {
+      list.epoch_a = L.epoch[q.a];
+      list.epoch_b = L.epoch[q.b];
+      list.moved_a = L.moved[q.a];
+      list.moved_b = L.moved[q.b];
+      list.delta = delta_;
+    }
+    listed[k] = &list;
+  }
+  // Lists of pairs no longer close go after a few evaluations unused.
+  std::erase_if(L.pairs, [&](const auto& e) { return e.second.last_used < now - 8; });
+  return listed;
 }
 
 bool NearContact::track_motion(const std::vector<Surface>& bodies) {
@@ -819,6 +829,12 @@ Bounds box_of(const Extent& e) {
   return b;
 }
 
+/// Where a pair's crossings can be: the two bodies' boxes (b's shifted to its image), each grown
+/// by `grow`, intersected (a gap's two ends are within a link of both bodies).
+Bounds pair_box(const Extent& a, const Extent& b, const Vec& shift, double grow) {
+  return box_of(a).grown(grow).intersect(box_of(b).shifted(shift).grown(grow));
+}
+
 /// A pair's candidate triangles: those whose box meets `keep`, that lie within `reach` of the
 /// other body's bounding sphere (for rounded bodies the cap facing it, not the box's slab), and
 /// within `reach` of one of the other's candidates (NearGrid). A triangle can end a gap only
@@ -881,11 +897,8 @@ void NearContact::link_pair(const std::vector<Surface>& bodies, const Pair& pair
                             Found& out) const {
   const Surface &A = bodies[pair.a], &B = bodies[pair.b];
   const Vec zero{0, 0, 0};
-  const Bounds keep = box_of(extent_[pair.a])
-                          .grown(kLink)
-                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink));
-  for (int a = 0; a < 3; ++a)
-    if (keep.lo[a] > keep.hi[a]) return;
+  const Bounds keep = pair_box(extent_[pair.a], extent_[pair.b], pair.shift, kLink);
+  if (keep.empty()) return;
   ++out.summary.pairs;
   std::vector<std::size_t> ta, tb;
   select_triangles(A, B, extent_[pair.a], extent_[pair.b], pair.shift, keep, kLink, ta, tb);
@@ -914,11 +927,8 @@ void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pai
   list.built = true;
   // Where the keep box of any later evaluation can be (each box grows by at most the skin), and
   // the triangles that can reach it.
-  const Bounds wide = box_of(extent_[pair.a])
-                          .grown(kLink + sk)
-                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink + sk));
-  for (int a = 0; a < 3; ++a)
-    if (wide.lo[a] > wide.hi[a]) return;
+  const Bounds wide = pair_box(extent_[pair.a], extent_[pair.b], pair.shift, kLink + sk);
+  if (wide.empty()) return;
   std::vector<std::size_t> ta, tb;
   // A triangle's box moves by the skin, the bounding spheres' centres and reaches by up to twice
   // that: 4 skins cover the sphere test (and, more than enough, the 2 of the test against the
@@ -998,15 +1008,12 @@ void NearContact::build_list(const std::vector<Surface>& bodies, const Pair& pai
 void NearContact::link_listed(const std::vector<Surface>& bodies, const Pair& pair, long step,
                               PairList& list, Found& out) const {
   const Surface &A = bodies[pair.a], &B = bodies[pair.b];
-  const Bounds keep = box_of(extent_[pair.a])
-                          .grown(kLink)
-                          .intersect(box_of(extent_[pair.b]).shifted(pair.shift).grown(kLink));
+  const Bounds keep = pair_box(extent_[pair.a], extent_[pair.b], pair.shift, kLink);
   if (!list.built) {
     build_list(bodies, pair, list);
     out.list_built = true;
   }
-  for (int a = 0; a < 3; ++a)
-    if (keep.lo[a] > keep.hi[a]) return;
+  if (keep.empty()) return;
   ++out.summary.pairs;
   const double sign[2] = {orientation_[pair.a], orientation_[pair.b]};
   const Vec zero{0, 0, 0};

@@ -212,6 +212,10 @@ class NearContact {
   /// The gaps of one line family's crossings, sorted by line and along it.
   void gaps_on_lines(const std::vector<detail::Hit>& hits, int family, const Pair& pair,
                      const Surface& A, const Surface& B, long step, Found& out) const;
+  /// Each pair's candidate list, marked for building where it is new or its bodies moved a skin
+  /// since; all null where skin is 0 (the search from scratch).
+  std::vector<PairList*> lists_for(const std::vector<Surface>& bodies,
+                                   const std::vector<Pair>& pairs);
   /// Moves each body's anchor that its nodes have left by half a skin; false where skin is 0.
   bool track_motion(const std::vector<Surface>& bodies);
   void link_wall(const std::vector<Surface>& bodies, std::size_t p, std::size_t w, long step,

@@ -94,7 +94,8 @@ class FluidParticipant {
   double wait_s_ = 0.0, step_s_ = 0.0, link_s_ = 0.0;
   double first_link_s_ = 0.0;  ///< the first update of this process (all link lists built anew)
   bool first_update_done_ = false;
-  /// The link work by stage, this process's updates after its first (not checkpointed: timing).
+  /// The link work by stage, this process's updates after its first (not checkpointed: timing),
+  /// summed here from each update's own figures: an iterated step rolls the boundary back.
   UpdateSeconds stages_;
   double forces_s_ = 0.0, publish_s_ = 0.0;
   std::int64_t repeats_ = 0, coupling_steps_ = 0;
@@ -251,14 +252,7 @@ std::uint32_t FluidParticipant::take_surfaces() {
   const double took = since(t0);
   link_s_ += took;
   if (!first_update_done_) first_link_s_ = took;
-  if (first_update_done_) {
-    const UpdateSeconds& after = boundary_->update_seconds();
-    stages_.enclose += after.enclose - before.enclose;
-    stages_.refill += after.refill - before.refill;
-    stages_.find += after.find - before.find;
-    stages_.settle += after.settle - before.settle;
-    stages_.install += after.install - before.install;
-  }
+  if (first_update_done_) stages_ += boundary_->update_seconds() - before;
   first_update_done_ = true;
   links_.note(u);
   if (!initialised_) initialise(u);

@@ -383,24 +383,31 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   link_mass_rate(st);  // while its links are in cache
 }
 
-double ParticleBoundary::mass_term(const MovingLink& l) const {
-  // A link through a Lees-Edwards face is booked as none: its two ends are different crossings
-  // (the image is displaced by Delta) seen in frames U apart, whose moving-wall terms do not
-  // cancel as a crossing's two links do elsewhere, while the faces' Galilean transform of the
-  // populations that do cross makes up for them (measured: summing them put the books 0.2 % off
-  // the fluid's mass in 3000 steps of a capsule across the face, leaving them out 3e-6).
-  if (through_shear_face(l)) return 0.0;
+namespace {
+/// A link's moving-wall mass per step, -6 w_i c_i . u_b.
+double moving_wall_mass(const MovingLink& l) {
   return -6.0 * weight(l.dir) *
          (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
+}
+}  // namespace
+
+// A link through a Lees-Edwards face is booked as none: its two ends are different crossings (the
+// image is displaced by Delta) seen in frames U apart, whose moving-wall terms do not cancel as a
+// crossing's two links do elsewhere, while the faces' Galilean transform of the populations that
+// do cross makes up for them (measured: summing them put the books 0.2 % off the fluid's mass in
+// 3000 steps of a capsule across the face, leaving them out 3e-6).
+double ParticleBoundary::mass_term(const MovingLink& l) const {
+  return through_shear_face(l) ? 0.0 : moving_wall_mass(l);
 }
 
 void ParticleBoundary::link_mass_rate(State& st) const {
   st.mass_rate = 0.0;
   st.crossed_face = false;
-  for (const MovingLink& l : st.links) {
-    if (through_shear_face(l)) st.crossed_face = true;
-    st.mass_rate += mass_term(l);  // 0 for those
-  }
+  for (const MovingLink& l : st.links)
+    if (through_shear_face(l))
+      st.crossed_face = true;
+    else
+      st.mass_rate += moving_wall_mass(l);
 }
 
 bool ParticleBoundary::through_shear_face(const MovingLink& l) const {

@@ -105,10 +105,21 @@ struct UpdateSeconds {
   double enclose =
       0.0;              ///< nodes each surface encloses, overlap check, solid masks, membrane flags
   double refill = 0.0;  ///< nodes solid particles uncovered
-  double find = 0.0;    ///< the cut links of every surface (LinkTracker), u_b at each crossing
+  double find = 0.0;    ///< the cut links of every surface (LinkTracker), u_b, their mass rate
   double settle = 0.0;  ///< links two surfaces share (settle_close_links)
-  double install = 0.0;  ///< the links' mass rate and their installation in the solver
-  double total() const { return enclose + refill + find + settle + install; }
+  double install = 0.0;  ///< their installation in the solver
+  UpdateSeconds& operator+=(const UpdateSeconds& o) {
+    enclose += o.enclose;
+    refill += o.refill;
+    find += o.find;
+    settle += o.settle;
+    install += o.install;
+    return *this;
+  }
+  UpdateSeconds operator-(const UpdateSeconds& o) const {
+    return {enclose - o.enclose, refill - o.refill, find - o.find, settle - o.settle,
+            install - o.install};
+  }
 };
 
 class ParticleBoundary {

@@ -31,7 +31,7 @@ Bounds and where they come from (the case files state the measured figures):
                     pass each other in wall-bounded shear: they pass, no overlap (smallest link-wise gap > 0;
                     an overlap stops the run), the half-turn symmetry of the trajectories within 0.05 R (the
                     flow and the placement are symmetric, the lattice too about the box centre: measured
-                    3e-6 and 9e-12), and the capsules shifted sideways less than the rigid spheres (they
+                    4.7e-6 and 3.9e-13 in this script's run of 945f4d4), and the capsules shifted sideways less than the rigid spheres (they
                     deform and slide past; measured 1.13 against 1.38); the capsule pair between
                     Lees-Edwards faces passes as well (the growth check's trend, see below).
 """
@@ -264,8 +264,8 @@ with tempfile.TemporaryDirectory() as tmp:
               f"lateral shift capsules {shifts['pair_passing_capsules']:.4f} < rigid {shifts['pair_passing']:.4f}")
     # The capsule pair between Lees-Edwards faces instead of walls (the same shear rate): it runs
     # its 12000 steps and passes as symmetrically (the growth check once stopped it at step 4750,
-    # taking the smooth release of the energy as they separate for growth; measured symmetry
-    # 1.2e-13, lateral shift 1.244).
+    # taking the smooth release of the energy as they separate for growth; measured in this
+    # script's run of 945f4d4: symmetry 7.0e-14, lateral shift 1.244).
     s = run("pair_passing_capsules", os.path.join(tmp, "pair_le"), "--set", 'fluid.y_low="lees_edwards"',
             "--set", 'fluid.y_high="lees_edwards"', "--set", "fluid.shear_rate=1e-3", "--set", 'fluid.initial="shear"',
             "--set", "fluid.y_low_velocity=[0.0,0.0,0.0]", "--set", "fluid.y_high_velocity=[0.0,0.0,0.0]")

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
@@ -447,7 +449,7 @@ namespace {
 /// its own axis and stretched along x by up to 1 %; evaluation k is step k / 2 (each step is
 /// evaluated twice, the second time 1e-4 further on, as the t + 1 iteration does). Neighbours stay
 /// within a link of each other, across the periodic faces too (smallest link-wise gap 0.56 over the
-/// 400 evaluations of the periodic run; some 120 links an evaluation).
+/// 400 evaluations of the periodic run; some 120 links an evaluation; the test prints both).
 struct MovingArray {
   std::vector<fluid::TriangleMesh> rest;
   std::vector<Vec> base;
@@ -500,6 +502,7 @@ coupling::contact::ListCounts same_links_as_from_scratch(const Box& box, int eva
   scratch.skin = 0.0;
   NearContact a(listed, box, kMu, 1.0, topo), b(scratch, box, kMu, 1.0, topo);
   std::int64_t links = 0;
+  double min_gap = 1e300;
   for (int k = 0; k < evaluations; ++k) {
     const auto bodies = array.at(k);
     const long step = k / 2;
@@ -516,6 +519,7 @@ coupling::contact::ListCounts same_links_as_from_scratch(const Box& box, int eva
       break;
     }
     links += std::int64_t(la.size());
+    min_gap = std::min(min_gap, b.summary().min_gap);
     for (std::size_t i = 0; i < la.size(); ++i) {
       const auto &p = la[i], &q = lb[i];
       const bool same = p.a == q.a && p.b == q.b && p.c == q.c && p.gap == q.gap &&
@@ -537,6 +541,11 @@ coupling::contact::ListCounts same_links_as_from_scratch(const Box& box, int eva
   }
   EXPECT_GT(links, 100 * evaluations) << "too few links to compare";
   EXPECT_EQ(b.lists().evaluations, 0);  // skin 0: no lists at all
+  std::printf(
+      "%lld links in %d evaluations, smallest link-wise gap %.3f; lists: %lld builds in "
+      "%lld pair evaluations\n",
+      (long long)links, evaluations, min_gap, (long long)a.lists().builds,
+      (long long)a.lists().evaluations);
   return a.lists();
 }
 
@@ -549,7 +558,6 @@ coupling::contact::ListCounts same_links_as_from_scratch(const Box& box, int eva
 TEST(NearContact, CandidateListsGiveTheLinksOfTheSearchFromScratch) {
   const auto region = coupling::protocol::Region::whole({22, 22, 22}, {true, true, true});
   const auto counts = same_links_as_from_scratch(Box::from_region(region), 400);
-  EXPECT_GT(counts.evaluations, 0);
   EXPECT_LT(counts.builds * 4, counts.evaluations) << counts.builds << " builds";
 }
 
@@ -559,6 +567,5 @@ TEST(NearContact, CandidateListsBetweenLeesEdwardsFaces) {
   const auto sheared =
       coupling::protocol::Region::whole({22, 22, 22}, {true, false, true}, {false, true, false});
   const auto counts = same_links_as_from_scratch(Box::from_region(sheared, {}, 0.02), 400);
-  EXPECT_GT(counts.evaluations, 0);
   EXPECT_LT(counts.builds * 4, counts.evaluations) << counts.builds << " builds";
 }
