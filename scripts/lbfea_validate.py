@@ -31,7 +31,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 CASES = REPO / "cases"
 CASE_NAMES = ("capsule_shear", "inflated_sphere", "settling_sphere", "sphere_stresslet",
-              "cubic_array_viscosity")
+              "cubic_array_viscosity", "rbc_wheel_shear")
 
 TAU = 1.0                    # every study runs at the case files' tau = 1
 NU = (TAU - 0.5) / 3.0       # lattice kinematic viscosity (docs/formulas.md, Conventions)
@@ -239,6 +239,79 @@ def cubic_point(phi, cell=20, studies=(), offset=0.0, contact=None, re_p=0.11):
     return Point("cubic_array_viscosity", name, params, sets, studies)
 
 
+# The paper's red cell (3.6): bending stiffness over G_s a^2, 2.2e-12 dyn cm / (5.7e-3 dyn/cm
+# (3.9 um)^2), and the interior over the suspending viscosity, 6 cP / 0.707 cP (Fig. 12's fluids).
+RBC_BENDING_OVER_GA2 = 2.2e-12 / (5.7e-3 * (3.9e-4) ** 2)
+RBC_VISCOSITY_RATIO = 6.0 / 0.707
+
+
+def rbc_point(d, ca, studies=(), re_p=0.1, tau=0.75, shear_strain=4.0, walls_over_d=4.0):
+    """An Evans-Fung red cell (diameter d, l_FEA = 2) in the wheel orientation (axis along z)
+    centred between moving walls walls_over_d diameters apart (Fig. 12(b): four), periodic x and z
+    of 8/3 d and 5/3 d; haemoglobin inside at RBC_VISCOSITY_RATIO times the suspending fluid's
+    viscosity, which at the case's tau = 0.75 is interior_tau 2.62 (at tau = 1 it would be 4.74).
+    gammadot a^2 / nu = re_p fixes the shear rate, and Ca_G = mu gammadot a / G_s the membrane's
+    G_s, with E_B = RBC_BENDING_OVER_GA2 G_s a^2. rho = 10: at 3 the membrane's coupling with the
+    thin fluid layer in the dimple grows unstable within 200 steps (D = 16, Ca_G 0.1, even without
+    the contrast), at 10 and 30 it does not. Steps: gammadot t = shear_strain (the D = 16 cell's DI
+    relaxes with a time constant of about 0.5 / gammadot; the paper finds it steady by 2), the last
+    quarter averaged."""
+    a = d / 2.0
+    nu = (tau - 0.5) / 3.0
+    # Even sides, so that the cell's centre (and mid-plane) is on a lattice plane: at D = 16 the
+    # cell centred between planes (43 x 64 x 27, z = 13.5, two nodes in its 1.66 thin dimple)
+    # stopped at step 3027 ('deformation too large', Ca_G 0.1), on a plane (40 x 64 x 24) it ran.
+    even = lambda x: 2 * int(round(x / 2.0))  # noqa: E731
+    nx, ny, nz = even(8.0 * d / 3.0), even(walls_over_d * d), even(5.0 * d / 3.0)
+    gdot = re_p * nu / (a * a)
+    u_wall = 0.5 * gdot * ny
+    gs = nu * gdot * a / ca
+    steps = round_steps(shear_strain / gdot)
+    params = {"D": d, "Ca": ca, "box": "%dx%dx%d" % (nx, ny, nz), "walls_over_D": walls_over_d, "tau": tau,
+              "shear_rate": gdot, "Re_p": re_p, "G_s": gs, "steps": steps}
+    sets = {"run.steps": steps, "output.interval": 0, "fluid.tau": tau,
+            "fluid.interior_tau": 0.5 + RBC_VISCOSITY_RATIO * (tau - 0.5), "fluid.nx": nx, "fluid.ny": ny,
+            "fluid.nz": nz, "fluid.y_low_velocity": [-u_wall, 0.0, 0.0], "fluid.y_high_velocity": [u_wall, 0.0, 0.0],
+            "solid.average_steps": steps // 4, "solid.type.diameter": float(d),
+            "solid.type.membrane_shear_modulus": gs,
+            "solid.type.bending_stiffness": RBC_BENDING_OVER_GA2 * gs * a * a,
+            "solid.particle.position": [nx / 2.0, ny / 2.0, nz / 2.0]}
+    name = "D%s_Ca%s" % (fmt(d), fmt(ca))
+    return Point("rbc_wheel_shear", name, params, sets, studies)
+
+
+def rbc_chamber_point(d, ca, studies=(), re_p=0.1, tau=0.75, shear_strain=3.0, lateral=(3.0, 2.0)):
+    """Fig. 12(a): the same cell in the flow chamber, a channel 45 um high (45 / 7.8 D) driven by
+    a body force G along x, the cell at a quarter of the height, where the shear rate of the
+    undisturbed profile, G h / (4 mu), is the mean wall stress of (3.7) over mu. The paper's periodic
+    length and width are 90 and 45 um (11.5 D and 5.8 D); lateral = (3, 2) D is ours, to afford
+    the points (the paper found three times its size changed nothing: the full size is run once).
+    gammadot a^2 / nu = re_p at the cell sets G, Ca_G the membrane's G_s; rho 10 as in rbc_point."""
+    a = d / 2.0
+    nu = (tau - 0.5) / 3.0
+    mu = nu
+    even = lambda x: 2 * int(round(x / 2.0))  # noqa: E731  (as in rbc_point)
+    ny = 4 * int(round(45.0 / 7.8 * d / 4.0))  # the cell at ny / 4 on a lattice plane
+    nx, nz = even(lateral[0] * d), even(lateral[1] * d)
+    gdot = re_p * nu / (a * a)
+    g = 4.0 * mu * gdot / ny
+    gs = nu * gdot * a / ca
+    steps = round_steps(shear_strain / gdot)
+    params = {"D": d, "Ca": ca, "box": "%dx%dx%d" % (nx, ny, nz), "flow": "chamber", "tau": tau,
+              "shear_rate": gdot, "Re_p": re_p, "G_s": gs, "body_force": g, "steps": steps}
+    sets = {"run.steps": steps, "output.interval": 0, "fluid.tau": tau,
+            "fluid.interior_tau": 0.5 + RBC_VISCOSITY_RATIO * (tau - 0.5), "fluid.nx": nx, "fluid.ny": ny,
+            "fluid.nz": nz, "fluid.y_low": "wall", "fluid.y_high": "wall",
+            "fluid.y_low_velocity": [0.0, 0.0, 0.0], "fluid.y_high_velocity": [0.0, 0.0, 0.0],
+            "fluid.body_force": [g, 0.0, 0.0], "fluid.initial": "poiseuille",
+            "solid.average_steps": steps // 4, "solid.type.diameter": float(d),
+            "solid.type.membrane_shear_modulus": gs,
+            "solid.type.bending_stiffness": RBC_BENDING_OVER_GA2 * gs * a * a,
+            "solid.particle.position": [nx / 2.0, ny / 4.0, nz / 2.0]}
+    name = "chamber_D%s_Ca%s" % (fmt(d), fmt(ca)) + ("" if lateral == (3.0, 2.0) else "_paper_box")
+    return Point("rbc_wheel_shear", name, params, sets, studies)
+
+
 def study_points(cases, quick=False, full=False):
     """The ordered study points of the chosen cases (see scripts/validate --help for what each is)."""
     pts = {}
@@ -306,6 +379,17 @@ def study_points(cases, quick=False, full=False):
         box = 32 if quick else (100 if full else 64)
         for lf in ((2.0, 3.0) if quick else (1.5, 2.0, 3.0)):
             add_point(pts, inflation_point(box, lf, studies=["l_fea"]))
+    if "rbc_wheel_shear" in cases:
+        if quick:
+            for ca in (0.05, 0.1):
+                add_point(pts, rbc_point(16, ca, studies=["Ca"], shear_strain=2.0))
+        else:
+            for ca in (0.05, 0.1, 0.2, 0.4):
+                add_point(pts, rbc_point(24, ca, studies=["Ca"]))
+            add_point(pts, rbc_point(16, 0.1, studies=["D"]))
+            for ca in (0.05, 0.1, 0.2, 0.4):
+                add_point(pts, rbc_chamber_point(16, ca, studies=["chamber"]))
+            add_point(pts, rbc_chamber_point(16, 0.1, studies=["chamber_size"], lateral=(185 / 16.0, 92 / 16.0)))
     order = {c: i for i, c in enumerate(CASE_NAMES)}
     return sorted(pts.values(), key=lambda p: order[p.case])  # stable: study order kept per case
 
@@ -434,6 +518,10 @@ def make_record(p, run_dir):
         ex["fea_nodes"] = t0.get("nodes")
         ex["mean_edge"] = t0.get("mean_edge")
     ex["max_mach"] = fl.get("max_mach")
+    for k in ("undeformed_diameter_D0", "D1", "D2", "axis_tilt_deg", "deformation_index_elliptic",
+              "deformation_index_at_rest", "drift_y", "height_over_chamber"):
+        if k in m:
+            ex[k] = m[k]
     for k in ("inclination_deg", "capillary_number", "oscillation_period", "breathing_period_in_vacuo",
               "pressure_from_tractions", "normalised_stresslet", "omega_z_over_half_shear", "stokes_velocity",
               "diameter_over_width", "reynolds_number_stokes"):
@@ -459,9 +547,11 @@ def make_record(p, run_dir):
             ex["window_drift"] = ex["window_spread"] = None
         return rec
     col = {"capsule_shear": "taylor_D", "settling_sphere": "vz", "sphere_stresslet": "S12",
-           "inflated_sphere": "mean_radius"}[p.case]
+           "inflated_sphere": "mean_radius", "rbc_wheel_shear": "DI"}[p.case]
     try:
         d = read_particles(run_dir)
+        if col == "DI":
+            d["DI"] = (d["profile_D1"] - d["profile_D2"]) / (d["profile_D1"] + d["profile_D2"])
         off = d["mean_radius"][0] if col == "mean_radius" else 0.0
         ex["window_drift"] = window_drift(d["step"], d[col], m.get("average_window"), offset=off)
         ex["window_spread"] = window_spread(d["step"], d[col], m.get("average_window"), offset=off)
@@ -628,6 +718,17 @@ COLUMNS = {
         ("|v-u|/(gd a)", _x("max_velocity_error_over_gammadot_a", lambda v: num(v, 2))),
         ("|w+gd/2|/(gd/2)", _x("max_spin_error_over_half_shear", lambda v: num(v, 2))),
         ("drift", _x("window_drift", pct))],
+    "rbc_wheel_shear": [
+        ("studies", lambda r: ",".join(r["studies"])), ("flow", lambda r: r["params"].get("flow", "walls")),
+        ("D", _p("D")), ("Ca_G", _x("capillary_number", lambda v: num(v, 3))),
+        ("box", _p("box")), ("Re_p", _p("Re_p")), ("steps", _p("steps")), ("D0", _x("undeformed_diameter_D0")),
+        ("DI at rest", _x("deformation_index_at_rest", lambda v: num(v, 2))),
+        ("D1", _x("D1")), ("D2", _x("D2")), ("DI (3.5)", lambda r: num(r["value"])),
+        ("DI (3.6)", lambda r: num(r["reference"])), ("(3.5 - 3.6)/3.5", lambda r: pct(r["relative_error"])),
+        ("DI / Ca_G", lambda r: num(r["value"] / r["extra"]["capillary_number"])
+         if r["value"] is not None and r["extra"].get("capillary_number") else ""),
+        ("axis tilt deg", _x("axis_tilt_deg", lambda v: num(v, 2))),
+        ("y drift", _x("drift_y", lambda v: num(v, 3))), ("drift", _x("window_drift", pct))],
     "inflated_sphere": [
         ("box", _p("box")), ("l_FEA", _p("l_fea")), ("FEA nodes", _x("fea_nodes")), ("steps", _p("steps")),
         ("Delta R", lambda r: num(r["value"])), ("P R^2(1-nu)/(2Et)", lambda r: num(r["reference"])),
@@ -641,7 +742,8 @@ TITLES = {"capsule_shear": "Capsule in shear (paper 3.2, fig. 6): Taylor D vs (5
           "settling_sphere": "Settling sphere in a square channel (paper 3.3, fig. 8): U/U0 in the Haberman-Sayre bracket",
           "sphere_stresslet": "Stresslet of a sphere in wall-bounded shear (paper 3.5, fig. 10): S12 / ((5/6) pi mu D^3 E12)",
           "inflated_sphere": "Inflated sphere (paper 3.1, fig. 5): Delta R vs P R^2 (1-nu)/(2 E t)",
-          "cubic_array_viscosity": "Simple-cubic array of held rigid spheres in unbounded shear (paper 3.5, fig. 11): beta"}
+          "cubic_array_viscosity": "Simple-cubic array of held rigid spheres in unbounded shear (paper 3.5, fig. 11): beta",
+          "rbc_wheel_shear": "Red cell in the wheel orientation in shear and in a flow chamber (paper 3.6, fig. 12): DI (3.5) and (3.6)"}
 
 
 def markdown_tables(recs):

@@ -73,7 +73,8 @@ void add_solver_keys(coupling::Schema& schema) {
       .help(
           "verification study against an analytic reference (uses the first type and "
           "[solid.load]); capsule_shear, inflated_sphere, settling_sphere, sphere_stresslet, "
-          "pair_passing and cubic_array are the paper's coupled checks (3.1-3.5, Fig. 11)");
+          "pair_passing, cubic_array and rbc_deformation are the paper's coupled checks (3.1-3.6, "
+          "Figs. 11 and 12)");
   s.reals("refine_l_fea")
       .def(std::vector<double>{})
       .help(

@@ -26,7 +26,8 @@ enum class Study {
   SettlingSphere,
   SphereStresslet,  // coupled (coupled/verification.hpp)
   PairPassing,      // coupled: two particles passing in shear (paper 2.5's near contact)
-  CubicArray        // coupled: the held simple-cubic array's viscosity (paper 3.5, Fig. 11)
+  CubicArray,       // coupled: the held simple-cubic array's viscosity (paper 3.5, Fig. 11)
+  RbcDeformation    // coupled: a red cell's deformation index in shear (paper 3.6, Fig. 12)
 };
 
 /// The word of each value, in the order the schema lists them.
@@ -58,7 +59,7 @@ struct Words<Analysis> {
 };
 template <>
 struct Words<Study> {
-  static constexpr std::array<std::pair<Study, const char*>, 10> table{
+  static constexpr std::array<std::pair<Study, const char*>, 11> table{
       {{Study::None, "none"},
        {Study::ShellInflation, "shell_inflation"},
        {Study::ShellBreathing, "shell_breathing"},
@@ -68,7 +69,8 @@ struct Words<Study> {
        {Study::SettlingSphere, "settling_sphere"},
        {Study::SphereStresslet, "sphere_stresslet"},
        {Study::PairPassing, "pair_passing"},
-       {Study::CubicArray, "cubic_array"}}};
+       {Study::CubicArray, "cubic_array"},
+       {Study::RbcDeformation, "rbc_deformation"}}};
 };
 
 template <class E>

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include "coupling_protocol/errors/errors.hpp"
 #include "coupling_protocol/run/run.hpp"
 #include "solid_fea/particle/surface_diagnostics.hpp"
 
@@ -80,6 +81,9 @@ ParticleRow ParticleDiagnostics::diagnose(long step, long p, const Eigen::Matrix
   r.D = td.D;
   r.inclination_deg = td.inclination_rad * 180.0 / M_PI;
   r.mean_radius = mean_radius(x, m.centroid);
+  const SideProfile side = side_profile(xspan, 2);
+  r.profile_D1 = side.D1;
+  r.profile_D2 = side.D2;
   for (long i = 0; i < x.cols(); ++i) {
     const Vec3 d = x.col(i) - m.centroid;
     if (d.norm() > 0) r.radial_force += f.force.col(i).dot(d) / d.norm();
@@ -132,19 +136,19 @@ void ParticleDiagnostics::write_csv(const std::filesystem::path& file) const {
   std::string text =
       "step,particle,cx,cy,cz,vx,vy,vz,wx,wy,wz,fx,fy,fz,volume,area,taylor_D,inclination_deg,mean_"
       "radius,"
-      "radial_force,S11,S12,S13,S22,S23,S33,strain_energy\n";
+      "radial_force,S11,S12,S13,S22,S23,S33,strain_energy,profile_D1,profile_D2\n";
   char buf[1024];
   for (const ParticleRow& r : rows_) {
     std::snprintf(buf, sizeof buf,
                   "%ld,%ld,%.10g,%.10g,%.10g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.10g,%."
                   "10g,%.8g,%.6f,%.10g,"
-                  "%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g\n",
+                  "%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.8g,%.10g,%.10g\n",
                   r.step, r.particle, r.centre.x(), r.centre.y(), r.centre.z(), r.velocity.x(),
                   r.velocity.y(), r.velocity.z(), r.omega.x(), r.omega.y(), r.omega.z(),
                   r.force.x(), r.force.y(), r.force.z(), r.volume, r.area, r.D, r.inclination_deg,
                   r.mean_radius, r.radial_force, r.stresslet(0, 0), r.stresslet(0, 1),
                   r.stresslet(0, 2), r.stresslet(1, 1), r.stresslet(1, 2), r.stresslet(2, 2),
-                  r.strain_energy);
+                  r.strain_energy, r.profile_D1, r.profile_D2);
     text += buf;
   }
   coupling::write_file_atomically(file, text);
@@ -155,8 +159,9 @@ void ParticleDiagnostics::write_csv(const std::filesystem::path& file) const {
 namespace lbfea::solid {
 
 namespace {
-constexpr std::size_t kRowDoubles = 30;  // step, particle, 4 vectors, 6 scalars, S, energy
-}
+// step, particle, 4 vectors, 6 scalars, S, energy, the side profile's two diameters
+constexpr std::size_t kRowDoubles = 32;
+}  // namespace
 
 void ParticleDiagnostics::save(coupling::checkpoint::State& out) const {
   std::vector<double> v;
@@ -168,13 +173,19 @@ void ParticleDiagnostics::save(coupling::checkpoint::State& out) const {
       v.insert(v.end(), x->data(), x->data() + 3);
     v.insert(v.end(), {r.volume, r.area, r.D, r.inclination_deg, r.mean_radius, r.radial_force});
     v.insert(v.end(), r.stresslet.data(), r.stresslet.data() + 9);
-    v.push_back(r.strain_energy);
+    v.insert(v.end(), {r.strain_energy, r.profile_D1, r.profile_D2});
   }
   out.array("solid.diagnostics.rows", v);
 }
 
 void ParticleDiagnostics::restore(const coupling::checkpoint::Saved& in) {
   const std::vector<double> v = in.array<double>("solid.diagnostics.rows");
+  if (v.size() % kRowDoubles != 0)
+    throw coupling::InputError(
+        "checkpoint: solid.diagnostics.rows holds " + std::to_string(v.size()) +
+        " values, not a multiple of the " + std::to_string(kRowDoubles) +
+        " of a diagnostics row: written by another version of lbfea-solid; restart from a "
+        "checkpoint of this version or run from the start");
   rows_.assign(v.size() / kRowDoubles, ParticleRow{});
   for (std::size_t i = 0; i < rows_.size(); ++i) {
     const double* d = v.data() + kRowDoubles * i;
@@ -193,6 +204,8 @@ void ParticleDiagnostics::restore(const coupling::checkpoint::Saved& in) {
     r.radial_force = d[7];
     std::copy(d + 8, d + 17, r.stresslet.data());
     r.strain_energy = d[17];
+    r.profile_D1 = d[18];
+    r.profile_D2 = d[19];
   }
 }
 

@@ -37,6 +37,8 @@ struct ParticleRow {
   double volume = 0, area = 0, D = 0, inclination_deg = 0, mean_radius = 0, radial_force = 0;
   Eigen::Matrix3d stresslet = Eigen::Matrix3d::Zero();
   double strain_energy = 0;
+  /// The outline seen along the vorticity axis z (paper 3.6): major diameter and the width across.
+  double profile_D1 = 0, profile_D2 = 0;
 };
 
 /// The viscosities the stresslet's velocity term needs (dynamic, lattice units).

@@ -299,6 +299,97 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
       "|omega + gammadot/2 e_z| / (gammadot / 2)";
 }
 
+void check_rbc(const Case& c) {
+  const auto& s = c.table("solid");
+  const auto& t = first_type(c);
+  if (kind_of(t) != TypeKind::Shell || shape_of(t) != Shape::Rbc)
+    s.fail("verify", "rbc_deformation needs the first [[solid.type]] to be a shell of shape rbc");
+  if (c.tables("solid.particle").size() != 1)
+    s.fail("verify", "rbc_deformation needs exactly one [[solid.particle]]");
+  const auto& r = c.tables("solid.particle").front().reals("rotation");
+  if (r[0] != 0.0 || r[1] != 0.0)
+    c.tables("solid.particle")
+        .front()
+        .fail(
+            "rotation",
+            "rbc_deformation sees the cell along z, the wheel orientation's axis: turn it about z "
+            "only (rotation = [0, 0, angle])");
+  const coupling::protocol::FlowScales f = coupling::protocol::flow_scales(c);
+  const bool chamber = f.shear_rate == 0.0 && f.body_force_x != 0.0 && !f.periodic[1];
+  if (f.shear_rate == 0.0 && !chamber)
+    s.fail(
+        "verify",
+        "rbc_deformation needs a shear flow: moving y walls or Lees-Edwards y faces (Fig. 12(b)), "
+        "or y walls and fluid.body_force along x (the flow chamber of Fig. 12(a))");
+}
+
+/// The shear rate the cell feels: the walls' or faces' (Fig. 12(b)); in a flow chamber (y walls,
+/// body force G along x, Fig. 12(a)) the undisturbed Poiseuille profile's at the cell's starting
+/// height y0, G |h/2 - y0| / mu. At y0 = h/4 that is the mean wall stress of (3.7),
+/// 3 Q mu / (h^2 w) = G h / 4, over mu: the paper places the cell there for that reason.
+double rbc_shear_rate(const StudyInputs& in, double y0) {
+  if (in.flow.shear_rate != 0.0) return std::abs(in.flow.shear_rate);
+  return std::abs(in.flow.body_force_x * (0.5 * double(in.flow.ny) - y0)) / in.flow.viscosity;
+}
+
+/// Paper 3.6: the cell's outline seen along the vorticity axis (the side view of a cell in the
+/// 'wheel' orientation, which a flow-chamber photograph or an ektacytometer's diffraction pattern
+/// sees), D1 its major and D2 its minor diameter (ParticleRow::profile_D1, D2). DI (3.5) =
+/// (D1 - D2)/(D1 + D2); the elliptic estimate (3.6) = ((D1/D0)^2 - 1)/((D1/D0)^2 + 1), D0 the
+/// undeformed diameter, measured the same way on the first row (the mean of its D1 and D2: the
+/// node outline, so that the facets' sag is in D0 as in D1). Both are means over the window of
+/// their per-row values. value = DI (3.5); the reference is the estimate (3.6), whose relative
+/// difference the paper puts at 1 % (3.6 below 3.5): relative_error = (DI_3.5 - DI_3.6) / DI_3.5,
+/// signed. axis_tilt_deg: how far the cell's symmetry axis turned away from z by the last row
+/// (the paper: at high shear stress the cells precess away from the wheel orientation).
+/// Ca_G = mu gammadot a / G_s with the shear rate of rbc_shear_rate.
+void evaluate_rbc(const StudyInputs& in, json& m) {
+  const TypeDescription& T = in.scene.types.front();
+  const double nu = T.shell.material.nu, a = 0.5 * first_type(in.c).real("diameter");
+  const double Gs = T.shell.material.E * T.shell.thickness / (2.0 * (1.0 + nu));
+  const auto& d = in.diagnostics;
+  double D0 = std::nan(""), di_rest = std::nan(""), y0 = std::nan("");
+  for (const ParticleRow& r : d.rows())
+    if (r.particle == 0) {
+      D0 = 0.5 * (r.profile_D1 + r.profile_D2);
+      di_rest = (r.profile_D1 - r.profile_D2) / (r.profile_D1 + r.profile_D2);
+      y0 = r.centre.y();
+      break;
+    }
+  const double di35 = d.mean(0, in.average_from, [](const ParticleRow& r) {
+    return (r.profile_D1 - r.profile_D2) / (r.profile_D1 + r.profile_D2);
+  });
+  const double di36 = d.mean(0, in.average_from, [D0](const ParticleRow& r) {
+    const double s = (r.profile_D1 / D0) * (r.profile_D1 / D0);
+    return (s - 1.0) / (s + 1.0);
+  });
+  const Vec3 axis = in.scene.system.pose(0).rotation.col(2);
+  const double shear = rbc_shear_rate(in, y0);
+  m["capillary_number"] = in.flow.viscosity * shear * a / Gs;
+  m["shear_rate_at_cell"] = shear;
+  if (in.flow.shear_rate == 0.0) {
+    m["flow_chamber_mean_wall_stress"] = std::abs(in.flow.body_force_x) * double(in.flow.ny) / 4.0;
+    m["height_over_chamber"] = y0 / double(in.flow.ny);
+    m["drift_y"] =
+        d.mean(0, in.average_from, [](const ParticleRow& r) { return r.centre.y(); }) - y0;
+  }
+  m["undeformed_diameter_D0"] = D0;
+  // The undeformed mesh's outline is a polygon, not a circle: its DI is the measure's floor.
+  m["deformation_index_at_rest"] = di_rest;
+  m["D1"] = d.mean(0, in.average_from, [](const ParticleRow& r) { return r.profile_D1; });
+  m["D2"] = d.mean(0, in.average_from, [](const ParticleRow& r) { return r.profile_D2; });
+  m["deformation_index"] = di35;
+  m["deformation_index_elliptic"] = di36;
+  m["axis_tilt_deg"] = std::acos(std::min(1.0, std::abs(axis.z()))) * 180.0 / std::numbers::pi;
+  m["value"] = di35;
+  m["reference"] = di36;
+  m["relative_error"] = (di35 - di36) / di35;
+  m["reference_meaning"] =
+      "the elliptic estimate (3.6) ((D1/D0)^2 - 1)/((D1/D0)^2 + 1) of DI (3.5) = (D1 - D2)/(D1 + "
+      "D2), the outline seen along z; relative_error = (DI_3.5 - DI_3.6)/DI_3.5, signed (paper "
+      "3.6: about 1 %)";
+}
+
 }  // namespace
 
 const std::vector<CoupledStudy>& coupled_studies() {
@@ -309,6 +400,7 @@ const std::vector<CoupledStudy>& coupled_studies() {
       {Study::SphereStresslet, "3.5", check_stresslet, evaluate_stresslet},
       {Study::PairPassing, "2.5", check_pair, evaluate_pair},
       {Study::CubicArray, "3.5", check_cubic_array, evaluate_cubic_array},
+      {Study::RbcDeformation, "3.6", check_rbc, evaluate_rbc},
   };
   return table;
 }

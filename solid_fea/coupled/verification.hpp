@@ -13,6 +13,11 @@
 //                         Stokes solution (cubic_array_reference.hpp), and how force- and
 //                         torque-free the spheres are (their velocity and spin against the mean
 //                         flow's, the residual force and torque)
+//   rbc_deformation  3.6  a red cell in the 'wheel' orientation (its axis along the vorticity z) in
+//                         shear: the deformation index DI (3.5) = (D1 - D2)/(D1 + D2) of its
+//                         outline seen along z, beside the elliptic estimate (3.6) from D1 alone
+//                         (the paper finds (3.6) 1 % below (3.5)); against Ca_G for Fig. 12,
+//                         between moving walls (b) or in a flow chamber driven by a body force (a)
 // Averages are over the summary's window (solid.average_steps). docs/formulas.md gives each
 // reference's definitions and range.
 #pragma once

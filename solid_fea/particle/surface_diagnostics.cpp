@@ -1,7 +1,9 @@
 #include "solid_fea/particle/surface_diagnostics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace lbfea::solid {
 
@@ -62,6 +64,62 @@ TaylorDeformation taylor_deformation(const SurfaceMeasures& m, int flow, int gra
   if (major[0] < 0) major = -major;
   d.inclination_rad = std::atan2(major[1], major[0]);
   return d;
+}
+
+SideProfile side_profile(std::span<const double> xyz, int view_axis) {
+  const int u = (view_axis + 1) % 3, v = (view_axis + 2) % 3;
+  if (xyz.size() < 6) return {};
+  std::vector<Eigen::Vector2d> p(xyz.size() / 3);
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = {xyz[3 * i + u], xyz[3 * i + v]};
+  // Convex hull (Andrew's monotone chain); the diameter of a point set is between hull corners.
+  std::vector<Eigen::Vector2d> s = p;
+  std::sort(s.begin(), s.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto turn = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Eigen::Vector2d> hull(2 * s.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {  // lower chain
+    while (k >= 2 && turn(hull[k - 2], hull[k - 1], s[i]) <= 0) --k;
+    hull[k++] = s[i];
+  }
+  for (std::size_t i = s.size() - 1, lower = k + 1; i-- > 0;) {  // upper chain
+    while (k >= lower && turn(hull[k - 2], hull[k - 1], s[i]) <= 0) --k;
+    hull[k++] = s[i];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  // The outline's area and second moments (counter-clockwise polygon, about its first corner
+  // for round-off), then about its centroid.
+  double A = 0, cx = 0, cy = 0, ixx = 0, iyy = 0, ixy = 0;
+  const Eigen::Vector2d o = hull.front();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d p0 = hull[i] - o, p1 = hull[(i + 1) % hull.size()] - o;
+    const double c = p0.x() * p1.y() - p1.x() * p0.y();
+    A += 0.5 * c;
+    cx += (p0.x() + p1.x()) * c / 6.0;
+    cy += (p0.y() + p1.y()) * c / 6.0;
+    ixx += (p0.x() * p0.x() + p0.x() * p1.x() + p1.x() * p1.x()) * c / 12.0;
+    iyy += (p0.y() * p0.y() + p0.y() * p1.y() + p1.y() * p1.y()) * c / 12.0;
+    ixy += (2.0 * p0.x() * p0.y() + p0.x() * p1.y() + p1.x() * p0.y() + 2.0 * p1.x() * p1.y()) * c /
+           24.0;
+  }
+  SideProfile out;
+  if (!(A > 0)) return out;
+  cx /= A;
+  cy /= A;
+  Eigen::Matrix2d J;
+  J << ixx - A * cx * cx, ixy - A * cx * cy, ixy - A * cx * cy, iyy - A * cy * cy;
+  // A filled ellipse of semi-axes a >= b has J = (A / 4) diag(a^2, b^2) in its axes.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(J);
+  out.D1 = 4.0 * std::sqrt(std::max(0.0, eig.eigenvalues()[1] / A));
+  out.D2 = 4.0 * std::sqrt(std::max(0.0, eig.eigenvalues()[0] / A));
+  Eigen::Vector2d major = eig.eigenvectors().col(1);
+  if (major.y() < 0 || (major.y() == 0 && major.x() < 0)) major = -major;
+  out.major_angle_rad = std::atan2(major.y(), major.x());
+  out.area = A;
+  return out;
 }
 
 Eigen::Matrix3d stresslet(std::span<const double> pts, std::span<const double> forces,

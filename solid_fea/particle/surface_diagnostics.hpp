@@ -7,6 +7,14 @@
 //  * Taylor deformation D = (L - B) / (L + B) and inclination of the long axis, from the 2 x 2
 //  block
 //    of J in the shear plane (flow axis, gradient axis) (paper eq. 3.2's measure, figure 6);
+//  * the side profile seen along one axis (paper eqs. 3.5, 3.6, an RBC in the 'wheel' orientation
+//    seen along the vorticity axis): the outline is the convex hull of the projected nodes (exact
+//    for a convex polyhedron: a triangle projects onto the hull of its corners), and D1, D2 the
+//    axes of its equivalent ellipse, the ellipse of the same area and second moments (a filled
+//    ellipse of semi-axes a, b has J = (A / 4) diag(a^2, b^2)), as an ellipse fitted to a
+//    photograph's outline. The largest node-to-node distance and the width across it were tried
+//    first: they jump as the longest pair of corners changes (DI by 0.01 between two rows of a
+//    cell at D = 16), and read 0.014 for the undeformed cell, whose outline is a polygon;
 //  * the stresslet (paper eq. 3.4), S = sum_links 1/2 (x f^T + f x^T)
 //    - mu_v int (u n^T + n u^T) dA, from the link forces f acting on the particle at the link
 //    crossings x (relative to the centroid) and the surface velocity u; the trace is removed
@@ -47,6 +55,17 @@ struct TaylorDeformation {
 
 /// Taylor deformation in the plane of `flow_axis` and `gradient_axis` (0 = x, 1 = y, 2 = z).
 TaylorDeformation taylor_deformation(const SurfaceMeasures& m, int flow_axis, int gradient_axis);
+
+struct SideProfile {
+  double D1 = 0;               ///< major axis of the outline's equivalent ellipse
+  double D2 = 0;               ///< its minor axis
+  double major_angle_rad = 0;  ///< D1's direction in the view plane, in [0, pi)
+  double area = 0;             ///< the outline's area
+};
+
+/// The outline of the nodes `xyz` projected along `view_axis` (0 = x, 1 = y, 2 = z) onto the plane
+/// of the other two axes, taken in cyclic order (view z: x, y).
+SideProfile side_profile(std::span<const double> xyz, int view_axis);
 
 /// The stresslet of one particle (eq. 3.4), trace-free. `link_points` and `link_forces` are
 /// 3 per link (the force the fluid exerts on the particle at the crossing); `velocities` are the

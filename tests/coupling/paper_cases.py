@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The paper's single-particle checks (MacMeccan et al. 2009, sections 3.1-3.3 and 3.5) at the CI sizes of
+"""The paper's single-particle checks (MacMeccan et al. 2009, sections 3.1-3.3, 3.5 and 3.6) at the CI sizes of
 cases/, run through the orchestrator as users run them, and the standalone replay of each solver against
 the recording of a coupled run. Usage: paper_cases.py SOURCE_DIR BINARY_DIR.
 
@@ -34,6 +34,10 @@ Bounds and where they come from (the case files state the measured figures):
                     4.7e-6 and 3.9e-13 in this script's run of 945f4d4), and the capsules shifted sideways less than the rigid spheres (they
                     deform and slide past; measured 1.13 against 1.38); the capsule pair between
                     Lees-Edwards faces passes as well (the growth check's trend, see below).
+  rbc_wheel_shear   (paper 3.6, Fig. 12(b)) a red cell in the wheel orientation at Ca_G 0.1 and 0.05: the
+                    elliptic estimate (3.6) within 2 % of DI (3.5), the axis along z to 0.1 deg, the volume
+                    to 0.2 %, DI within 3 % of the D = 24 cell of docs/validation/rbc_table.csv (the bounds'
+                    sources are stated where checked).
 """
 import json
 import math
@@ -274,6 +278,46 @@ with tempfile.TemporaryDirectory() as tmp:
         check("pair_passing_capsules_unbounded.passes", m["passed"] and m["symmetry_error"] < 0.05,
               f"passed {m['passed']} over {s['steps']} steps, symmetry {m['symmetry_error']:.2e} (< 0.05), lateral "
               f"shift {m['lateral_displacement'][0]:.4f}")
+    # A red cell in the wheel orientation (3.6, Fig. 12(b)) as shipped (D = 16, Ca_G = 0.1) and at
+    # Ca_G = 0.05 (G_s and E_B doubled together, E_B / (G_s a^2) kept at the paper's):
+    #  * (3.6) estimates (3.5) to 2 %: the paper puts it 1 % below; measured +0.33 % (Ca_G 0.1) and
+    #    -0.20 % (0.05) (the outline keeps its area, which is what (3.6) assumes: D1 D2 = D0^2);
+    #  * the axis stays along z to 0.1 deg: the flow and the placement are symmetric about the
+    #    cell's mid-plane, so only the mesh's own asymmetry can tilt it (measured 3.6e-4 and
+    #    1.2e-3 deg);
+    #  * the membrane's volume drift below 0.2 % over the run, the capsule's bound (measured
+    #    -1.5e-5 and -2.4e-4);
+    #  * DI within 3 % of scripts/validate's D = 24 cell at the same Ca_G, gammadot t and window
+    #    (docs/validation/rbc_table.csv): the resolution's difference, measured -0.07 % and -0.73 %
+    #    (in this script's run of 2026-12-22). 3 % is four times the larger and below the 4 % by
+    #    which DI falls over the averaging window at Ca_G 0.05, so a run averaging another stretch of
+    #    that slow decline, or resolving the cell differently, fails.
+    import csv
+    with open(os.path.join(src, "docs", "validation", "rbc_table.csv")) as f:
+        fine = {round(float(dict(kv.split("=") for kv in r["parameters"].split(";"))["Ca"]), 6): float(r["value"])
+                for r in csv.DictReader(f) if r["name"].startswith("D24_") and r["status"] == "ok"}
+    rbc = {}
+    for ca, extra in ((0.1, ()), (0.05, ("--set", "solid.type.membrane_shear_modulus=1.7362e-3",
+                                         "--set", "solid.type.bending_stiffness=2.822e-4"))):
+        s = run("rbc_wheel_shear", os.path.join(tmp, "rbc_%g" % ca), *extra)
+        if not s:
+            continue
+        m = s["metrics"]["solid"]
+        rbc[ca] = m["value"]
+        check("rbc_wheel_shear.elliptic_estimate_%g" % ca, abs(m["relative_error"]) < 0.02,
+              f"Ca_G {m['capillary_number']:.4f}: DI (3.5) {m['value']:.5f}, (3.6) {m['reference']:.5f}, "
+              f"(3.5 - 3.6)/3.5 = {100 * m['relative_error']:+.2f} % (bound 2 %)")
+        check("rbc_wheel_shear.wheel_%g" % ca, m["axis_tilt_deg"] < 0.1,
+              f"axis tilt {m['axis_tilt_deg']:.2e} deg (< 0.1)")
+        dv = m["particles"][0]["volume_change"]
+        check("rbc_wheel_shear.volume_drift_%g" % ca, abs(dv) < 2e-3, f"{dv:.2e} (|.| < 2e-3)")
+        ref = fine.get(round(ca, 6))
+        check("rbc_wheel_shear.against_D24_%g" % ca, ref is not None and abs(m["value"] / ref - 1) < 0.03,
+              f"DI {m['value']:.5f} against {ref} at D = 24 (docs/validation/rbc_table.csv): "
+              + (f"{100 * (m['value'] / ref - 1):+.2f} % (bound 3 %)" if ref else "no D = 24 row"))
+    if len(rbc) == 2:
+        check("rbc_wheel_shear.rises_with_ca", rbc[0.1] > rbc[0.05],
+              f"DI {rbc[0.05]:.5f} at Ca_G 0.05, {rbc[0.1]:.5f} at 0.1")
     s = run("settling_sphere", os.path.join(tmp, "settling"))
     if s:
         m = s["metrics"]["solid"]

@@ -8,7 +8,7 @@
 set -u
 checked_elsewhere=(capsule_shear inflated_sphere sphere_stresslet sphere_stresslet_unbounded cubic_array_viscosity
                    capsule_shear_unbounded stability_plate pair_passing pair_passing_capsules
-                   settling_sphere)
+                   settling_sphere rbc_wheel_shear)
 checked_by_suspension=(rbc_suspension_small)
 src=${1:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}
 bin=${2:?usage: all_cases.sh SOURCE_DIR BINARY_DIR}

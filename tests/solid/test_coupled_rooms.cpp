@@ -218,9 +218,9 @@ TEST(StabilityAdvice, MembraneMassLimitScalesWithTheMeshSquared) {
 }
 
 TEST(Verification, CoupledStudiesAreThePaperChecksAndThePair) {
-  // Guards the table: the paper's coupled checks (3.1, 3.2, 3.3, 3.5 and Fig. 11's cubic array)
-  // and the passing pair of the near-contact model (2.5), each once, none of the standalone
-  // studies, each with a check and an evaluation.
+  // Guards the table: the paper's coupled checks (3.1, 3.2, 3.3, 3.5, Fig. 11's cubic array and
+  // 3.6's red cell) and the passing pair of the near-contact model (2.5), each once, none of the
+  // standalone studies, each with a check and an evaluation.
   std::vector<Study> ids;
   for (const CoupledStudy& s : coupled_studies()) {
     ids.push_back(s.id);
@@ -230,7 +230,8 @@ TEST(Verification, CoupledStudiesAreThePaperChecksAndThePair) {
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids,
             (std::vector<Study>{Study::CapsuleShear, Study::InflatedSphere, Study::SettlingSphere,
-                                Study::SphereStresslet, Study::PairPassing, Study::CubicArray}));
+                                Study::SphereStresslet, Study::PairPassing, Study::CubicArray,
+                                Study::RbcDeformation}));
 }
 
 namespace {
@@ -293,6 +294,23 @@ TEST(CoupledCase, AHeldConfigurationNeedsHeldFacesAndHeldBodies) {
   } catch (const lbfea::coupling::InputError& x) {
     EXPECT_NE(std::string(x.what()).find("held_in_place"), std::string::npos) << x.what();
   }
+}
+
+// Guards the red-cell study's refusals (3.6): it needs a cell of shape rbc, its axis along z, and a
+// shear flow (walls, faces, or the flow chamber's body force between still walls), and says which.
+TEST(CoupledCase, TheRedCellStudyNeedsACellInAShearFlow) {
+  EXPECT_EQ(coupled_check_error(case_with("rbc_wheel_shear", "shape = \"rbc\"", "shape = \"rbc\"")),
+            "");
+  std::string e = coupled_check_error(case_with(
+      "rbc_wheel_shear", "shape = \"rbc\"\ndiameter = 16.0", "shape = \"sphere\"\nradius = 8.0"));
+  EXPECT_NE(e.find("shape rbc"), std::string::npos) << e;
+  e = coupled_check_error(
+      case_with("rbc_wheel_shear", "y_high_velocity = [4.167e-3", "y_high_velocity = [-4.167e-3"));
+  EXPECT_NE(e.find("needs a shear flow"), std::string::npos) << e;
+  e = coupled_check_error(
+      case_with("rbc_wheel_shear", "position = [20.0, 32.0, 12.0]",
+                "position = [20.0, 32.0, 12.0]\nrotation = [1.5708, 0.0, 0.0]"));
+  EXPECT_NE(e.find("rotation"), std::string::npos) << e;
 }
 
 TEST(CoupledCase, PlacementMustFitTheChannel) {

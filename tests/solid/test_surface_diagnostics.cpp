@@ -4,6 +4,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -77,6 +78,51 @@ TEST(SurfaceMeasures, EllipsoidAxesAndTaylorDeformationConverge) {
     prev_err = err;
   }
   EXPECT_LT(prev_err, 2e-3);
+}
+
+TEST(SideProfile, ExactForAnEllipseAndARegularPolygon) {
+  // Nodes on an ellipse of semi-axes (9, 5) turned 30 degrees in the x-y plane at 2000 angles, at
+  // scattered heights, with nodes inside it (which the hull drops): the outline's equivalent
+  // ellipse is the inscribed 2000-gon's, whose axes are within (pi / 2000)^2 / 2 = 1.2e-6 of the
+  // ellipse's.
+  const double a = 9, b = 5, th = std::numbers::pi / 6;
+  std::vector<double> xyz;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> z(-3, 3), r(0, 0.9);
+  auto put = [&](double x, double y) {
+    for (double v : {40 + std::cos(th) * x - std::sin(th) * y,
+                     30 + std::sin(th) * x + std::cos(th) * y, 20 + z(rng)})
+      xyz.push_back(v);
+  };
+  for (int k = 0; k < 2000; ++k) {
+    const double t = 2 * std::numbers::pi * k / 2000;
+    put(a * std::cos(t), b * std::sin(t));
+    put(r(rng) * a * std::cos(t), r(rng) * b * std::sin(t));
+  }
+  const SideProfile p = side_profile(xyz, 2);
+  EXPECT_NEAR(p.D1 / (2 * a), 1.0, 2e-6);
+  EXPECT_NEAR(p.D2 / (2 * b), 1.0, 2e-6);
+  EXPECT_NEAR(p.major_angle_rad, th, 1e-9);
+  EXPECT_NEAR(p.area / (std::numbers::pi * a * b), 1.0, 2e-6);
+  // A box's corners seen along x: the rectangle of its y and z sides l = 6, w = 2, whose
+  // J = (A / 12) diag(l^2, w^2) gives equivalent axes 2 l / sqrt(3) and 2 w / sqrt(3), along z
+  // (the view's second axis: y, z in cyclic order from x).
+  std::vector<double> box;
+  for (int k = 0; k < 8; ++k)
+    for (double v : {5.0 * (k & 1), 2.0 * ((k >> 1) & 1), 6.0 * ((k >> 2) & 1)}) box.push_back(v);
+  const SideProfile side = side_profile(box, 0);
+  EXPECT_NEAR(side.D1, 12 / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(side.D2, 4 / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(side.major_angle_rad, std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(side.area, 12.0, 1e-12);
+  // A regular heptagon: its second moments are isotropic, so D1 = D2.
+  std::vector<double> hept;
+  for (int k = 0; k < 7; ++k)
+    for (double v : {3 * std::cos(2 * std::numbers::pi * k / 7),
+                     3 * std::sin(2 * std::numbers::pi * k / 7), 0.0})
+      hept.push_back(v);
+  const SideProfile h = side_profile(hept, 2);
+  EXPECT_NEAR(h.D1, h.D2, 1e-12);
 }
 
 TEST(Stresslet, UniformPressureHasNoStresslet) {
