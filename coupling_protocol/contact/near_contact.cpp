@@ -50,6 +50,12 @@ void add_contact_section(Schema& schema) {
       .help(
           "contact term A_c (exp((g_c - g)/sigma_c) - 1), continuous at g_c, instead of the "
           "paper's A_c exp(...), which jumps there (its t + 1 iteration then may not converge)");
+  s.string("lubrication")
+      .def("paper")
+      .choices({"paper", "film"})
+      .help(
+          "paper: (2.16) on U_app . c_i; film: the squeeze term on U_app's normal part and the "
+          "sliding film's Couette stress below one link (ours; near_contact.hpp, Film law)");
   s.real("tolerance")
       .def(d.tolerance)
       .greater_than(0)
@@ -75,6 +81,7 @@ ContactSettings read_contact(const Case& c) {
   s.velocity_scale = t.real("velocity_scale");
   s.friction = t.real("friction");
   s.continuous = t.boolean("continuous");
+  s.film = t.string("lubrication") == "film";
   s.tolerance = t.real("tolerance");
   s.max_iterations = t.integer("max_iterations");
   s.skin = t.real("skin");
@@ -532,15 +539,27 @@ Vec NearContact::link_force(const std::array<int, 3>& c, double g, const Vec& u_
   const Vec e{c[0] / len, c[1] / len, c[2] / len};
   const double g_c = settings_.cutoff_over_radius * R;
   const double gl = std::max(g, g_c);
-  // (2.16), lubrication: a dashpot along the link, resisting approach and separation alike.
+  // (2.16), lubrication: a dashpot along the link, resisting approach and separation alike; the
+  // film law takes the normal part of U_app only (header: Film law).
+  const double un = dot(u_ab, n_a);
   const double lub = 3.0 * settings_.q_bar * viscosity_ / (2.0 * c2 * lambda) *
-                     (1.0 / (gl * gl) - 1.0 / c2) * dot(c, u_ab);
+                     (1.0 / (gl * gl) - 1.0 / c2) *
+                     (settings_.film ? un * dot(c, n_a) : dot(c, u_ab));
+  Vec sliding{0.0, 0.0, 0.0};
+  if (settings_.film) {
+    const double ne = std::abs(dot(n_a, e));
+    double lines = 0.0;  // S_n: lines per unit area of the surface, over the nine families
+    for (const LineFamily& f : kFamilies) lines += std::abs(dot(f.c, n_a));
+    if (ne > 0.0 && lines > 0.0) {
+      const double k = viscosity_ / (lines * ne) * (1.0 / gl - 1.0 / len);
+      for (int a = 0; a < 3; ++a) sliding[a] = -k * (u_ab[a] - un * n_a[a]);
+    }
+  }
   double con = 0.0;
   if (g < g_c) {
     double phi = 1.0;
     if (settings_.friction != 1.0) {
       // (2.18): S_T the unit tangential part of the approach velocity.
-      const double un = dot(u_ab, n_a);
       Vec t{u_ab[0] - un * n_a[0], u_ab[1] - un * n_a[1], u_ab[2] - un * n_a[2]};
       const double tl = norm(t);
       if (tl > 1e-14 * std::max(1.0, norm(u_ab))) {
@@ -555,7 +574,7 @@ Vec NearContact::link_force(const std::array<int, 3>& c, double g, const Vec& u_
   if (lubrication) *lubrication = lub;
   if (contact) *contact = con;
   const double f = -(lub + con);
-  return {f * e[0], f * e[1], f * e[2]};
+  return {f * e[0] + sliding[0], f * e[1] + sliding[1], f * e[2] + sliding[2]};
 }
 
 double NearContact::sign_of(const std::vector<Surface>& bodies, std::size_t p) {

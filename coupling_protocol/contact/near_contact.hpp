@@ -45,6 +45,23 @@
 // and the continuous one is there for stability experiments. (Figures with the iteration's
 // omega_0 = 1, solid/coupled/contact_loads.cpp. With 0.5 they were 24 %, 2.4 A_c, a shift of
 // 1.3835 (1.3831 at a 1000 times looser tolerance), and 5.3 re-solves, max 11.)
+//
+// Film law (contact.lubrication = "film"; ours, not the paper's). In a gap whose surfaces slide
+// past each other the paper's U_app . c_i is not zero on links oblique to the surfaces, so a
+// sliding gap gets a squeeze force of order 1/g there, where the true sliding resistance grows only
+// like ln(1/g): the held cubic array at phi = 0.5 (gap 0.31) gives beta 72 % above the Stokes
+// reference (docs/validation/cubic_array.md). The film law splits U_app at a's unit normal n:
+//   squeeze  the paper's term with (U_app . n)(n . c_i) for U_app . c_i (for two surfaces closing
+//            along their normal the same force, so (3.3)'s calibration holds);
+//   sliding  -(mu / (S_n |n . e|)) (1/max(g, g_c) - 1/|c|) U_t, U_t the tangential part of U_app
+//            and S_n = sum over the nine line families of |n . c_j| (the lines per unit area of the
+//            surface): over a flat film of thickness h each line's gap is g = h / |n . e|, and the
+//            lines' sum is the Couette stress mu U_t / h less its value at the links' own length,
+//            per unit area: what the lattice, which has no node in the gap, leaves out.
+// Measured on the held cubic array (docs/validation/cubic_array.md): beta -10.9 % at phi = 0.5 (the
+// paper's law +71.8 %) and -3.0 % at 0.47 (+3.0 %), but the spheres' spin 10.8 % off -gammadot/2
+// at 0.5 (1.6 % with the paper's law): not validated, the default stays the paper's. Test
+// NearContact.FilmLawSplitsApproachAndSliding checks the law term by term.
 #pragma once
 
 #include <array>
@@ -72,6 +89,11 @@ struct ContactSettings {
   /// false: the paper's contact term A_c exp((g_c - g)/sigma_c), which jumps from 0 to A_c at
   /// g = g_c; true: A_c (exp((g_c - g)/sigma_c) - 1), continuous there (ours, not the paper's).
   bool continuous = false;
+  /// false: the paper's lubrication, U_app . c_i along every link, so that a sliding gap's
+  /// tangential motion counts as approach on the oblique links; true ("film", ours): the squeeze
+  /// term on the normal part of U_app only, (U_app . n)(n . c_i), plus the sliding film's Couette
+  /// stress below one link (see the header's "Film law").
+  bool film = false;
   double tolerance = 1e-6;           ///< t + 1 iteration: |F_k - F_{k-1}| <= tol max(|F_k|, A_c)
   std::int64_t max_iterations = 50;  ///< t + 1 iteration: most re-solves per step
   /// Candidate lists (ours, not the paper's: a cache): the lattice lines where each close pair's

@@ -44,7 +44,7 @@ struct EnergySeries {
 };
 
 /// The oscillation amplitude of the series over from <= step < to (the largest deviation from its
-/// least-squares line), or a negative value when the window holds fewer than 4 points.
+/// least-squares parabola), or a negative value when the window holds fewer than 4 points.
 double energy_oscillation(const EnergySeries& s, long from, long to);
 
 /// The mean growth per window when the oscillation grew past the settings over the windows+1

@@ -313,8 +313,9 @@ with tempfile.TemporaryDirectory() as tmp:
         check("rbc_wheel_shear.volume_drift_%g" % ca, abs(dv) < 2e-3, f"{dv:.2e} (|.| < 2e-3)")
         ref = fine.get(round(ca, 6))
         check("rbc_wheel_shear.against_D24_%g" % ca, ref is not None and abs(m["value"] / ref - 1) < 0.03,
-              f"DI {m['value']:.5f} against {ref} at D = 24 (docs/validation/rbc_table.csv): "
-              + (f"{100 * (m['value'] / ref - 1):+.2f} % (bound 3 %)" if ref else "no D = 24 row"))
+              f"DI {m['value']:.5f} against " + (f"{ref:.5f} at D = 24 (docs/validation/rbc_table.csv): "
+                                                 f"{100 * (m['value'] / ref - 1):+.2f} % (bound 3 %)"
+                                                 if ref else "no D = 24 row in docs/validation/rbc_table.csv"))
     if len(rbc) == 2:
         check("rbc_wheel_shear.rises_with_ca", rbc[0.1] > rbc[0.05],
               f"DI {rbc[0.05]:.5f} at Ca_G 0.05, {rbc[0.1]:.5f} at 0.1")

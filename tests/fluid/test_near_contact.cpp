@@ -219,6 +219,48 @@ TEST(NearContact, ForceLawTermByTerm) {
   EXPECT_NEAR(con, 0.0, 1e-10 * 6 * kPi * kMu * R * U);  // A_c (exp(1e-12 / sigma_c) - 1)
 }
 
+// The film law (contact.lubrication = "film", ours): two surfaces closing along their normal get
+// the paper's force (so (3.3)'s calibration holds), a sliding gap loses the paper's squeeze on
+// oblique links and gets the Couette stress instead. For a flat film of normal y, thickness h < 1,
+// the five line families with a y component each cross it once per unit area with gap h / |n . e|,
+// and their forces add up to -mu U_t (1/h - 1) per unit area (the lines' own cut, |n . c| = 1 for
+// each of them).
+TEST(NearContact, FilmLawSplitsApproachAndSliding) {
+  ContactSettings paper;
+  paper.enabled = true;
+  paper.cutoff_over_radius = 1e-6;
+  ContactSettings film = paper;
+  film.film = true;
+  const double R = 10.0, lambda = 0.1;
+  NearContact np(paper, Box{}, kMu, 0.01, {}), nf(film, Box{}, kMu, 0.01, {});
+  const Vec n{0, 1, 0};
+  // Closing along the normal: the same force on every link.
+  for (const std::array<int, 3>& c :
+       {std::array<int, 3>{0, 1, 0}, std::array<int, 3>{1, 1, 0}, std::array<int, 3>{0, 1, -1}}) {
+    const Vec fp = np.link_force(c, 0.4, Vec{0, 0.002, 0}, lambda, R, n);
+    const Vec ff = nf.link_force(c, 0.4, Vec{0, 0.002, 0}, lambda, R, n);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ff[k], fp[k], 1e-15) << c[0] << c[1] << c[2];
+  }
+  // Sliding along x at U over a film h = 0.3: the paper's law pushes the diagonal link (1, 1, 0)
+  // apart as if it closed; the film law has no squeeze and a tangential force instead.
+  const double U = 0.002, h = 0.3;
+  double lub = 0;
+  np.link_force({1, 1, 0}, h * std::sqrt(2.0), Vec{U, 0, 0}, lambda, R, n, &lub);
+  EXPECT_GT(lub, 0.0);
+  Vec sum{0, 0, 0};
+  for (const std::array<int, 3>& c :
+       {std::array<int, 3>{0, 1, 0}, std::array<int, 3>{1, 1, 0}, std::array<int, 3>{-1, 1, 0},
+        std::array<int, 3>{0, 1, 1}, std::array<int, 3>{0, 1, -1}}) {
+    const double len = std::sqrt(double(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]));
+    const Vec f = nf.link_force(c, h * len / c[1], Vec{U, 0, 0}, lambda, R, n, &lub);
+    EXPECT_NEAR(lub, 0.0, 1e-18);
+    for (int k = 0; k < 3; ++k) sum[k] += f[k];
+  }
+  EXPECT_NEAR(sum[0], -kMu * U * (1 / h - 1), 1e-15);
+  EXPECT_NEAR(sum[1], 0.0, 1e-18);
+  EXPECT_NEAR(sum[2], 0.0, 1e-18);
+}
+
 // The paper's lambda, mean |dT/ds| over the three neighbours, is 1/R on a sphere: on a level-4
 // icosphere of R = 10 (edge 0.8) every triangle within 3 % (the angle between two facet normals
 // over the centroid distance; the icosphere's triangles differ in size by up to 30 %, which sets
