@@ -533,6 +533,12 @@ def make_record(p, run_dir):
         ex["membrane_pressure_jump"] = fl["membrane_pressure_jump"][0]
     if "mean_velocity" in fl:
         ex["fluid_mean_velocity_z"] = fl["mean_velocity"][2]
+    if p.case == "rbc_wheel_shear" and "flow_chamber_mean_wall_stress" in m and "mean_velocity" in fl:
+        # (3.7) as the experiment measures it, 3 Q mu / (h^2 w) = 3 mu <u_x> / h from the run's mean
+        # velocity, beside the undisturbed profile's G h / 4 that the study's Ca_G uses.
+        mu = (p.params["tau"] - 0.5) / 3.0
+        tau_37 = 3.0 * mu * fl["mean_velocity"][0] / resolved_value(run_dir, "fluid", "ny")
+        ex["capillary_number_3_7"] = m["capillary_number"] * tau_37 / m["flow_chamber_mean_wall_stress"]
     for k in ("beta_standard_error", "volume_fraction", "volume_fraction_mesh", "dilute_limit",
               "max_force_over_stokes_drag", "max_net_force_over_stokes_drag", "max_torque_over_rotlet", "max_velocity_error_over_gammadot_a",
               "max_spin_error_over_half_shear", "reference_uncertainty"):
@@ -721,6 +727,7 @@ COLUMNS = {
     "rbc_wheel_shear": [
         ("studies", lambda r: ",".join(r["studies"])), ("flow", lambda r: r["params"].get("flow", "walls")),
         ("D", _p("D")), ("Ca_G", _x("capillary_number", lambda v: num(v, 3))),
+        ("Ca_G from (3.7)", _x("capillary_number_3_7", lambda v: num(v, 3))),
         ("box", _p("box")), ("Re_p", _p("Re_p")), ("steps", _p("steps")), ("D0", _x("undeformed_diameter_D0")),
         ("DI at rest", _x("deformation_index_at_rest", lambda v: num(v, 2))),
         ("D1", _x("D1")), ("D2", _x("D2")), ("DI (3.5)", lambda r: num(r["value"])),
