@@ -1,6 +1,7 @@
 #include "solid_fea/coupled/particle_diagnostics.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -176,16 +177,22 @@ void ParticleDiagnostics::save(coupling::checkpoint::State& out) const {
     v.insert(v.end(), {r.strain_energy, r.profile_D1, r.profile_D2});
   }
   out.array("solid.diagnostics.rows", v);
+  // The row's width, so that a checkpoint of another row layout is refused, not misread.
+  out.value("solid.diagnostics.row_width", std::int64_t(kRowDoubles));
 }
 
 void ParticleDiagnostics::restore(const coupling::checkpoint::Saved& in) {
+  // A checkpoint without the width (rows of 30 values, before the side profile) is refused by
+  // Saved itself: the missing section, named.
+  const auto width = in.value<std::int64_t>("solid.diagnostics.row_width");
   const std::vector<double> v = in.array<double>("solid.diagnostics.rows");
-  if (v.size() % kRowDoubles != 0)
+  if (width != std::int64_t(kRowDoubles) || v.size() % kRowDoubles != 0)
     throw coupling::InputError(
-        "checkpoint: solid.diagnostics.rows holds " + std::to_string(v.size()) +
-        " values, not a multiple of the " + std::to_string(kRowDoubles) +
-        " of a diagnostics row: written by another version of lbfea-solid; restart from a "
-        "checkpoint of this version or run from the start");
+        in.file().string() + ": solid.diagnostics.rows has rows of " + std::to_string(width) +
+        " values (" + std::to_string(v.size()) + " in all), this lbfea-solid writes " +
+        std::to_string(kRowDoubles) +
+        ": a checkpoint of another version; restart from one of this version or run from the "
+        "start");
   rows_.assign(v.size() / kRowDoubles, ParticleRow{});
   for (std::size_t i = 0; i < rows_.size(); ++i) {
     const double* d = v.data() + kRowDoubles * i;
