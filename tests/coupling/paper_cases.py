@@ -290,8 +290,9 @@ with tempfile.TemporaryDirectory() as tmp:
     #  * DI within 3 % of scripts/validate's D = 24 cell at the same Ca_G, gammadot t and window
     #    (docs/validation/rbc_table.csv): the resolution's difference, measured -0.07 % and -0.73 %
     #    (in this script's run of 2026-12-22). 3 % is four times the larger and below the 4 % by
-    #    which DI falls over the averaging window at Ca_G 0.05, so a run averaging another stretch of
-    #    that slow decline, or resolving the cell differently, fails.
+    #    which DI falls over the averaging window at Ca_G 0.05 (DI swings with half a turn of the
+    #    spinning cell, docs/validation/rbc_wheel.md), so a run averaging another stretch of that
+    #    swing, or resolving the cell differently, fails.
     import csv
     with open(os.path.join(src, "docs", "validation", "rbc_table.csv")) as f:
         fine = {round(float(dict(kv.split("=") for kv in r["parameters"].split(";"))["Ca"]), 6): float(r["value"])
