@@ -71,7 +71,7 @@ SideProfile side_profile(std::span<const double> xyz, int view_axis) {
   if (xyz.size() < 6) return {};
   std::vector<Eigen::Vector2d> p(xyz.size() / 3);
   for (std::size_t i = 0; i < p.size(); ++i) p[i] = {xyz[3 * i + u], xyz[3 * i + v]};
-  // Convex hull (Andrew's monotone chain); the diameter of a point set is between hull corners.
+  // The outline: the convex hull of the projected nodes (Andrew's monotone chain).
   std::vector<Eigen::Vector2d> s = p;
   std::sort(s.begin(), s.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
@@ -90,9 +90,9 @@ SideProfile side_profile(std::span<const double> xyz, int view_axis) {
     hull[k++] = s[i];
   }
   hull.resize(k > 1 ? k - 1 : k);
-  // The outline's area and second moments (counter-clockwise polygon, about its first corner
-  // for round-off), then about its centroid.
-  double A = 0, cx = 0, cy = 0, ixx = 0, iyy = 0, ixy = 0;
+  // The outline's area and moments sxx = int x^2, syy = int y^2, sxy = int x y (counter-clockwise
+  // polygon, about its first corner for round-off), then about its centroid.
+  double A = 0, cx = 0, cy = 0, sxx = 0, syy = 0, sxy = 0;
   const Eigen::Vector2d o = hull.front();
   for (std::size_t i = 0; i < hull.size(); ++i) {
     const Eigen::Vector2d p0 = hull[i] - o, p1 = hull[(i + 1) % hull.size()] - o;
@@ -100,9 +100,9 @@ SideProfile side_profile(std::span<const double> xyz, int view_axis) {
     A += 0.5 * c;
     cx += (p0.x() + p1.x()) * c / 6.0;
     cy += (p0.y() + p1.y()) * c / 6.0;
-    ixx += (p0.x() * p0.x() + p0.x() * p1.x() + p1.x() * p1.x()) * c / 12.0;
-    iyy += (p0.y() * p0.y() + p0.y() * p1.y() + p1.y() * p1.y()) * c / 12.0;
-    ixy += (2.0 * p0.x() * p0.y() + p0.x() * p1.y() + p1.x() * p0.y() + 2.0 * p1.x() * p1.y()) * c /
+    sxx += (p0.x() * p0.x() + p0.x() * p1.x() + p1.x() * p1.x()) * c / 12.0;
+    syy += (p0.y() * p0.y() + p0.y() * p1.y() + p1.y() * p1.y()) * c / 12.0;
+    sxy += (2.0 * p0.x() * p0.y() + p0.x() * p1.y() + p1.x() * p0.y() + 2.0 * p1.x() * p1.y()) * c /
            24.0;
   }
   SideProfile out;
@@ -110,7 +110,7 @@ SideProfile side_profile(std::span<const double> xyz, int view_axis) {
   cx /= A;
   cy /= A;
   Eigen::Matrix2d J;
-  J << ixx - A * cx * cx, ixy - A * cx * cy, ixy - A * cx * cy, iyy - A * cy * cy;
+  J << sxx - A * cx * cx, sxy - A * cx * cy, sxy - A * cx * cy, syy - A * cy * cy;
   // A filled ellipse of semi-axes a >= b has J = (A / 4) diag(a^2, b^2) in its axes.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(J);
   out.D1 = 4.0 * std::sqrt(std::max(0.0, eig.eigenvalues()[1] / A));
