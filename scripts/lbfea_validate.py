@@ -245,37 +245,55 @@ RBC_BENDING_OVER_GA2 = 2.2e-12 / (5.7e-3 * (3.9e-4) ** 2)
 RBC_VISCOSITY_RATIO = 6.0 / 0.707
 
 
-def rbc_point(d, ca, studies=(), re_p=0.1, tau=0.75, shear_strain=4.0, walls_over_d=4.0):
-    """An Evans-Fung red cell (diameter d, l_FEA = 2) in the wheel orientation (axis along z)
-    centred between moving walls walls_over_d diameters apart (Fig. 12(b): four), periodic x and z
-    of 8/3 d and 5/3 d; haemoglobin inside at RBC_VISCOSITY_RATIO times the suspending fluid's
-    viscosity, which at the case's tau = 0.75 is interior_tau 2.62 (at tau = 1 it would be 4.74).
-    gammadot a^2 / nu = re_p fixes the shear rate, and Ca_G = mu gammadot a / G_s the membrane's
-    G_s, with E_B = RBC_BENDING_OVER_GA2 G_s a^2. rho = 10: at 3 the membrane's coupling with the
-    thin fluid layer in the dimple grows unstable within 200 steps (D = 16, Ca_G 0.1, even without
-    the contrast), at 10 and 30 it does not. Steps: gammadot t = shear_strain (the D = 16 cell's DI
-    relaxes with a time constant of about 0.5 / gammadot; the paper finds it steady by 2), the last
-    quarter averaged."""
+def even(x):
+    """The even integer nearest x: a box of even sides puts a centred cell's mid-plane on a lattice
+    plane (at D = 16 the cell centred between planes, 43 x 64 x 27 with z = 13.5 and two nodes in
+    its 1.66 thin dimple, stopped at step 3027 with 'deformation too large' at Ca_G 0.1; on a plane,
+    40 x 64 x 24, it ran)."""
+    return 2 * int(round(x / 2.0))
+
+
+def deformation_index(d):
+    """DI (3.5) per row of particles.csv's columns (read_particles): (D1 - D2) / (D1 + D2)."""
+    return (d["profile_D1"] - d["profile_D2"]) / (d["profile_D1"] + d["profile_D2"])
+
+
+def rbc_cell(d, ca, tau, gdot, steps, position):
+    """The --set keys of the cell both figure-12 studies place: an Evans-Fung cell of diameter d
+    (l_FEA = 2, the case's) at `position`, haemoglobin inside at RBC_VISCOSITY_RATIO times the
+    suspending viscosity, Ca_G = mu gammadot a / G_s setting G_s at the shear rate gdot, E_B =
+    RBC_BENDING_OVER_GA2 G_s a^2; the run's steps, the last quarter averaged. rho stays the case's
+    10: at 3 the membrane's coupling with the thin fluid layer in the dimple grows unstable within
+    200 steps (D = 16, Ca_G 0.1, even without the contrast), at 10 and 30 it does not."""
     a = d / 2.0
     nu = (tau - 0.5) / 3.0
-    # Even sides, so that the cell's centre (and mid-plane) is on a lattice plane: at D = 16 the
-    # cell centred between planes (43 x 64 x 27, z = 13.5, two nodes in its 1.66 thin dimple)
-    # stopped at step 3027 ('deformation too large', Ca_G 0.1), on a plane (40 x 64 x 24) it ran.
-    even = lambda x: 2 * int(round(x / 2.0))  # noqa: E731
+    gs = nu * gdot * a / ca
+    return gs, {"run.steps": steps, "output.interval": 0, "fluid.tau": tau,
+                "fluid.interior_tau": 0.5 + RBC_VISCOSITY_RATIO * (tau - 0.5),
+                "solid.average_steps": steps // 4, "solid.type.diameter": float(d),
+                "solid.type.membrane_shear_modulus": gs,
+                "solid.type.bending_stiffness": RBC_BENDING_OVER_GA2 * gs * a * a,
+                "solid.particle.position": position}
+
+
+def rbc_point(d, ca, studies=(), re_p=0.1, tau=0.75, shear_strain=4.0, walls_over_d=4.0):
+    """Fig. 12(b): the cell (rbc_cell) in the wheel orientation (axis along z) centred between
+    moving walls walls_over_d diameters apart (four), periodic x and z of 8/3 d and 5/3 d; at the
+    case's tau = 0.75 the interior is at tau 2.62. gammadot a^2 / nu = re_p fixes the shear rate.
+    Steps: gammadot t = shear_strain, the last quarter averaged. DI swings with half a turn of the
+    spinning cell (period about 7 in gammadot t, docs/validation/rbc_wheel.md), so the window
+    reads one phase of it."""
+    a = d / 2.0
+    nu = (tau - 0.5) / 3.0
     nx, ny, nz = even(8.0 * d / 3.0), even(walls_over_d * d), even(5.0 * d / 3.0)
     gdot = re_p * nu / (a * a)
     u_wall = 0.5 * gdot * ny
-    gs = nu * gdot * a / ca
     steps = round_steps(shear_strain / gdot)
+    gs, sets = rbc_cell(d, ca, tau, gdot, steps, [nx / 2.0, ny / 2.0, nz / 2.0])
     params = {"D": d, "Ca": ca, "box": "%dx%dx%d" % (nx, ny, nz), "walls_over_D": walls_over_d, "tau": tau,
               "shear_rate": gdot, "Re_p": re_p, "G_s": gs, "steps": steps}
-    sets = {"run.steps": steps, "output.interval": 0, "fluid.tau": tau,
-            "fluid.interior_tau": 0.5 + RBC_VISCOSITY_RATIO * (tau - 0.5), "fluid.nx": nx, "fluid.ny": ny,
-            "fluid.nz": nz, "fluid.y_low_velocity": [-u_wall, 0.0, 0.0], "fluid.y_high_velocity": [u_wall, 0.0, 0.0],
-            "solid.average_steps": steps // 4, "solid.type.diameter": float(d),
-            "solid.type.membrane_shear_modulus": gs,
-            "solid.type.bending_stiffness": RBC_BENDING_OVER_GA2 * gs * a * a,
-            "solid.particle.position": [nx / 2.0, ny / 2.0, nz / 2.0]}
+    sets.update({"fluid.nx": nx, "fluid.ny": ny, "fluid.nz": nz, "fluid.y_low_velocity": [-u_wall, 0.0, 0.0],
+                 "fluid.y_high_velocity": [u_wall, 0.0, 0.0]})
     name = "D%s_Ca%s" % (fmt(d), fmt(ca))
     return Point("rbc_wheel_shear", name, params, sets, studies)
 
@@ -286,28 +304,20 @@ def rbc_chamber_point(d, ca, studies=(), re_p=0.1, tau=0.75, shear_strain=3.0, l
     undisturbed profile, G h / (4 mu), is the mean wall stress of (3.7) over mu. The paper's periodic
     length and width are 90 and 45 um (11.5 D and 5.8 D); lateral = (3, 2) D is ours, to afford
     the points (the paper found three times its size changed nothing: the full size is run once).
-    gammadot a^2 / nu = re_p at the cell sets G, Ca_G the membrane's G_s; rho 10 as in rbc_point."""
+    gammadot a^2 / nu = re_p at the cell sets G."""
     a = d / 2.0
-    nu = (tau - 0.5) / 3.0
-    mu = nu
-    even = lambda x: 2 * int(round(x / 2.0))  # noqa: E731  (as in rbc_point)
+    mu = (tau - 0.5) / 3.0  # rho = 1
     ny = 4 * int(round(45.0 / 7.8 * d / 4.0))  # the cell at ny / 4 on a lattice plane
     nx, nz = even(lateral[0] * d), even(lateral[1] * d)
-    gdot = re_p * nu / (a * a)
+    gdot = re_p * mu / (a * a)
     g = 4.0 * mu * gdot / ny
-    gs = nu * gdot * a / ca
     steps = round_steps(shear_strain / gdot)
+    gs, sets = rbc_cell(d, ca, tau, gdot, steps, [nx / 2.0, ny / 4.0, nz / 2.0])
     params = {"D": d, "Ca": ca, "box": "%dx%dx%d" % (nx, ny, nz), "flow": "chamber", "tau": tau,
               "shear_rate": gdot, "Re_p": re_p, "G_s": gs, "body_force": g, "steps": steps}
-    sets = {"run.steps": steps, "output.interval": 0, "fluid.tau": tau,
-            "fluid.interior_tau": 0.5 + RBC_VISCOSITY_RATIO * (tau - 0.5), "fluid.nx": nx, "fluid.ny": ny,
-            "fluid.nz": nz, "fluid.y_low": "wall", "fluid.y_high": "wall",
-            "fluid.y_low_velocity": [0.0, 0.0, 0.0], "fluid.y_high_velocity": [0.0, 0.0, 0.0],
-            "fluid.body_force": [g, 0.0, 0.0], "fluid.initial": "poiseuille",
-            "solid.average_steps": steps // 4, "solid.type.diameter": float(d),
-            "solid.type.membrane_shear_modulus": gs,
-            "solid.type.bending_stiffness": RBC_BENDING_OVER_GA2 * gs * a * a,
-            "solid.particle.position": [nx / 2.0, ny / 4.0, nz / 2.0]}
+    sets.update({"fluid.nx": nx, "fluid.ny": ny, "fluid.nz": nz, "fluid.y_low": "wall", "fluid.y_high": "wall",
+                 "fluid.y_low_velocity": [0.0, 0.0, 0.0], "fluid.y_high_velocity": [0.0, 0.0, 0.0],
+                 "fluid.body_force": [g, 0.0, 0.0], "fluid.initial": "poiseuille"})
     name = "chamber_D%s_Ca%s" % (fmt(d), fmt(ca)) + ("" if lateral == (3.0, 2.0) else "_paper_box")
     return Point("rbc_wheel_shear", name, params, sets, studies)
 
@@ -557,7 +567,7 @@ def make_record(p, run_dir):
     try:
         d = read_particles(run_dir)
         if col == "DI":
-            d["DI"] = (d["profile_D1"] - d["profile_D2"]) / (d["profile_D1"] + d["profile_D2"])
+            d["DI"] = deformation_index(d)
         off = d["mean_radius"][0] if col == "mean_radius" else 0.0
         ex["window_drift"] = window_drift(d["step"], d[col], m.get("average_window"), offset=off)
         ex["window_spread"] = window_spread(d["step"], d[col], m.get("average_window"), offset=off)

@@ -21,8 +21,7 @@ json mesh_json(const TypeDescription& d) {
   if (d.kind == TypeKind::Shell) {
     j["E"] = d.shell.material.E;
     j["thickness"] = d.shell.thickness;
-    j["membrane_shear_modulus"] =
-        d.shell.material.E * d.shell.thickness / (2.0 * (1.0 + d.shell.material.nu));
+    j["membrane_shear_modulus"] = d.shell.membrane_shear_modulus();
   }
   return j;
 }

@@ -2,6 +2,8 @@
 
 #include "solid_fea/coupled/cubic_array_reference.hpp"
 
+#include "coupling_protocol/units/dimensionless.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -56,8 +58,8 @@ void check_settling(const Case& c) {
 void evaluate_capsule(const StudyInputs& in, json& m) {
   const TypeDescription& T = in.scene.types.front();
   const double nu = T.shell.material.nu, a = first_type(in.c).real("radius");
-  const double Gs = T.shell.material.E * T.shell.thickness / (2.0 * (1.0 + nu));
-  const double ca = in.flow.viscosity * in.flow.shear_rate * a / Gs;
+  const double ca = coupling::units::capillary_number(in.flow.viscosity, in.flow.shear_rate, a,
+                                                      T.shell.membrane_shear_modulus());
   const double ref = 1.25 * (2.0 + nu) / (1.0 + nu) * ca;
   const double D = in.particle0["taylor_D"];
   m["capillary_number"] = ca;
@@ -299,6 +301,16 @@ void evaluate_cubic_array(const StudyInputs& in, json& m) {
       "|omega + gammadot/2 e_z| / (gammadot / 2)";
 }
 
+/// A flow chamber (Fig. 12(a)): still y walls and a body force along x.
+bool flow_chamber(const coupling::protocol::FlowScales& f) {
+  return f.shear_rate == 0.0 && f.body_force_x != 0.0 && !f.periodic[1];
+}
+
+/// DI (3.5) of a row's outline seen along z.
+double deformation_index(const ParticleRow& r) {
+  return (r.profile_D1 - r.profile_D2) / (r.profile_D1 + r.profile_D2);
+}
+
 void check_rbc(const Case& c) {
   const auto& s = c.table("solid");
   const auto& t = first_type(c);
@@ -315,8 +327,7 @@ void check_rbc(const Case& c) {
             "rbc_deformation sees the cell along z, the wheel orientation's axis: turn it about z "
             "only (rotation = [0, 0, angle])");
   const coupling::protocol::FlowScales f = coupling::protocol::flow_scales(c);
-  const bool chamber = f.shear_rate == 0.0 && f.body_force_x != 0.0 && !f.periodic[1];
-  if (f.shear_rate == 0.0 && !chamber)
+  if (f.shear_rate == 0.0 && !flow_chamber(f))
     s.fail(
         "verify",
         "rbc_deformation needs a shear flow: moving y walls or Lees-Edwards y faces (Fig. 12(b)), "
@@ -328,7 +339,7 @@ void check_rbc(const Case& c) {
 /// height y0, G |h/2 - y0| / mu. At y0 = h/4 that is the mean wall stress of (3.7),
 /// 3 Q mu / (h^2 w) = G h / 4, over mu: the paper places the cell there for that reason.
 double rbc_shear_rate(const StudyInputs& in, double y0) {
-  if (in.flow.shear_rate != 0.0) return std::abs(in.flow.shear_rate);
+  if (!flow_chamber(in.flow)) return std::abs(in.flow.shear_rate);
   return std::abs(in.flow.body_force_x * (0.5 * double(in.flow.ny) - y0)) / in.flow.viscosity;
 }
 
@@ -344,30 +355,27 @@ double rbc_shear_rate(const StudyInputs& in, double y0) {
 /// (the paper: at high shear stress the cells precess away from the wheel orientation).
 /// Ca_G = mu gammadot a / G_s with the shear rate of rbc_shear_rate.
 void evaluate_rbc(const StudyInputs& in, json& m) {
-  const TypeDescription& T = in.scene.types.front();
-  const double nu = T.shell.material.nu, a = 0.5 * first_type(in.c).real("diameter");
-  const double Gs = T.shell.material.E * T.shell.thickness / (2.0 * (1.0 + nu));
+  const double a = 0.5 * first_type(in.c).real("diameter");
   const auto& d = in.diagnostics;
   double D0 = std::nan(""), di_rest = std::nan(""), y0 = std::nan("");
   for (const ParticleRow& r : d.rows())
     if (r.particle == 0) {
       D0 = 0.5 * (r.profile_D1 + r.profile_D2);
-      di_rest = (r.profile_D1 - r.profile_D2) / (r.profile_D1 + r.profile_D2);
+      di_rest = deformation_index(r);
       y0 = r.centre.y();
       break;
     }
-  const double di35 = d.mean(0, in.average_from, [](const ParticleRow& r) {
-    return (r.profile_D1 - r.profile_D2) / (r.profile_D1 + r.profile_D2);
-  });
+  const double di35 = d.mean(0, in.average_from, deformation_index);
   const double di36 = d.mean(0, in.average_from, [D0](const ParticleRow& r) {
     const double s = (r.profile_D1 / D0) * (r.profile_D1 / D0);
     return (s - 1.0) / (s + 1.0);
   });
   const Vec3 axis = in.scene.system.pose(0).rotation.col(2);
   const double shear = rbc_shear_rate(in, y0);
-  m["capillary_number"] = in.flow.viscosity * shear * a / Gs;
+  m["capillary_number"] = coupling::units::capillary_number(
+      in.flow.viscosity, shear, a, in.scene.types.front().shell.membrane_shear_modulus());
   m["shear_rate_at_cell"] = shear;
-  if (in.flow.shear_rate == 0.0) {
+  if (flow_chamber(in.flow)) {
     m["flow_chamber_mean_wall_stress"] = std::abs(in.flow.body_force_x) * double(in.flow.ny) / 4.0;
     m["height_over_chamber"] = y0 / double(in.flow.ny);
     m["drift_y"] =

@@ -69,10 +69,9 @@ TaylorDeformation taylor_deformation(const SurfaceMeasures& m, int flow, int gra
 SideProfile side_profile(std::span<const double> xyz, int view_axis) {
   const int u = (view_axis + 1) % 3, v = (view_axis + 2) % 3;
   if (xyz.size() < 6) return {};
-  std::vector<Eigen::Vector2d> p(xyz.size() / 3);
-  for (std::size_t i = 0; i < p.size(); ++i) p[i] = {xyz[3 * i + u], xyz[3 * i + v]};
+  std::vector<Eigen::Vector2d> s(xyz.size() / 3);
+  for (std::size_t i = 0; i < s.size(); ++i) s[i] = {xyz[3 * i + u], xyz[3 * i + v]};
   // The outline: the convex hull of the projected nodes (Andrew's monotone chain).
-  std::vector<Eigen::Vector2d> s = p;
   std::sort(s.begin(), s.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });

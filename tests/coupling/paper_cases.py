@@ -295,7 +295,7 @@ with tempfile.TemporaryDirectory() as tmp:
     #    swing, or resolving the cell differently, fails.
     import csv
     with open(os.path.join(src, "docs", "validation", "rbc_table.csv")) as f:
-        fine = {round(float(dict(kv.split("=") for kv in r["parameters"].split(";"))["Ca"]), 6): float(r["value"])
+        fine = {round(float(r["capillary_number"]), 6): float(r["value"])
                 for r in csv.DictReader(f) if r["name"].startswith("D24_") and r["status"] == "ok"}
     rbc = {}
     for ca, extra in ((0.1, ()), (0.05, ("--set", "solid.type.membrane_shear_modulus=1.7362e-3",
