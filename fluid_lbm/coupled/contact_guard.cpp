@@ -11,7 +11,8 @@
 namespace lbfea::fluid {
 
 std::pair<std::size_t, double> nearest_particle(const std::vector<SurfaceState>& s,
-                                                const std::array<int, 3>& node) {
+                                                const std::array<int, 3>& node,
+                                                const coupling::protocol::Region& region) {
   std::size_t best = 0;
   double d2 = std::numeric_limits<double>::max();
   for (std::size_t p = 0; p < s.size(); ++p) {
@@ -20,7 +21,13 @@ std::pair<std::size_t, double> nearest_particle(const std::vector<SurfaceState>&
     for (std::size_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) c[a] += s[p].xyz[3 * i + a] / double(n);
     double d = 0;
-    for (int a = 0; a < 3; ++a) d += (c[a] - (node[a] + 0.5)) * (c[a] - (node[a] + 0.5));
+    for (int a = 0; a < 3; ++a) {
+      double x = c[a] - (node[a] + 0.5);
+      const double L = double(region.box[std::size_t(a)]);
+      if ((region.periodic[std::size_t(a)] || region.sheared[std::size_t(a)]) && L > 0)
+        x -= L * std::round(x / L);
+      d += x * x;
+    }
     if (d < d2) {
       d2 = d;
       best = p;
@@ -29,11 +36,12 @@ std::pair<std::size_t, double> nearest_particle(const std::vector<SurfaceState>&
   return {best, std::sqrt(d2)};
 }
 
-std::string with_nearest_particle(const std::string& where, const std::vector<SurfaceState>& s) {
+std::string with_nearest_particle(const std::string& where, const std::vector<SurfaceState>& s,
+                                  const coupling::protocol::Region& region) {
   if (where.rfind("node (", 0) != 0 || s.empty()) return where;
   std::array<int, 3> node{0, 0, 0};
   std::sscanf(where.c_str(), "node (%d,%d,%d)", &node[0], &node[1], &node[2]);
-  const auto [p, dist] = nearest_particle(s, node);
+  const auto [p, dist] = nearest_particle(s, node, region);
   return where + ", nearest particle " + std::to_string(p) + " (centroid " + std::to_string(dist) +
          " away)";
 }

@@ -29,11 +29,17 @@ void check_wall_clearance(const coupling::protocol::Region& region,
 /// The region of the whole box of `fp` (what a single fluid participant owns).
 coupling::protocol::Region whole_box(const FluidParams& fp);
 
-/// The particle whose surface centroid is nearest to `node` (solver frame), and that distance.
+/// The particle whose surface centroid is nearest to `node` (solver frame), and that distance:
+/// the nearest image across the periodic and Lees-Edwards faces of `region` (a particle across a
+/// periodic face sits, as the solid sends it, a box length away from the node it blew up at).
+/// Across a Lees-Edwards face the image's shift along the flow is not applied: the distance is
+/// then an estimate.
 std::pair<std::size_t, double> nearest_particle(const std::vector<SurfaceState>& s,
-                                                const std::array<int, 3>& node);
+                                                const std::array<int, 3>& node,
+                                                const coupling::protocol::Region& region);
 
 /// `where` of a fluid check ("node (x,y,z)...") with the nearest particle appended.
-std::string with_nearest_particle(const std::string& where, const std::vector<SurfaceState>& s);
+std::string with_nearest_particle(const std::string& where, const std::vector<SurfaceState>& s,
+                                  const coupling::protocol::Region& region);
 
 }  // namespace lbfea::fluid

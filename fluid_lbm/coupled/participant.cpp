@@ -157,7 +157,9 @@ coupling::RunResult FluidParticipant::run() {
       },
       [&](const coupling::NumericalInstability& e) {
         // A fluid check names a node; in a scene of particles, say which particle is nearest to it.
-        return surfaces_ ? with_nearest_particle(e.where(), surfaces_->states()) : e.where();
+        return surfaces_
+                   ? with_nearest_particle(e.where(), surfaces_->states(), whole_box(setup_.params))
+                   : e.where();
       },
       [](bool) {});
   return report();

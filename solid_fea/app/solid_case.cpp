@@ -85,7 +85,14 @@ void add_solver_keys(coupling::Schema& schema) {
       .greater_than(0)
       .help(
           "largest body-frame displacement, as a fraction of the particle's rms radius, before the "
-          "run stops: beyond it the small-deformation model of section 2.2 does not hold");
+          "run stops: beyond it the small-deformation model of section 2.2 does not hold "
+          "(corotational types: max_strain instead)");
+  s.real("max_strain")
+      .def(0.5)
+      .greater_than(0)
+      .help(
+          "corotational types: the largest element strain (the rms distance of a triangle's nodes "
+          "from its turned reference shape over the triangle's size) before the run stops");
   s.real("breathing_steps_per_period")
       .def(200.0)
       .at_least(20)
@@ -185,6 +192,19 @@ void add_type_section(coupling::Schema& schema) {
       .help("oscillator: spring stiffness per unit plate area");
   t.real("areal_damping").def(0.0).at_least(0).help("oscillator: damping per unit plate area");
   t.real("drilling").def(1e-3).greater_than(0).help("drilling stiffness factor (small)");
+  t.boolean("corotational")
+      .def(false)
+      .help(
+          "shells: take each triangle's own rotation out before its linear stiffness acts "
+          "(assembly/corotation.hpp), for membranes whose triangles turn far against the "
+          "particle's frame (dense suspensions); false: the paper's linear shell");
+  t.integer("corotation_passes")
+      .def(0)
+      .at_least(0)
+      .help(
+          "corotational: re-solves per step that evaluate the corotated force at the last "
+          "solve's end (0: once, at the Newmark predictor); more only for stiff shells, see "
+          "docs/validation/suspension_small.md");
   t.reals("damping_ratios")
       .def(std::vector<double>{0.0, 0.0})
       .length(2)
@@ -312,6 +332,10 @@ void check_solid_case(const Case& c) {
              "with the flow); set kind = \"rigid\" or remove the key");
     if ((t.real("membrane_shear_modulus") > 0) != (t.real("bending_stiffness") > 0))
       t.fail("membrane_shear_modulus", "and bending_stiffness must be given together (or neither)");
+    if (kind != TypeKind::Shell && t.boolean("corotational"))
+      t.fail("corotational", "applies to shell types only; remove the key or set it false");
+    if (!t.boolean("corotational") && t.integer("corotation_passes") > 0)
+      t.fail("corotation_passes", "applies with corotational = true only");
     const auto& w = t.reals("damping_frequencies");
     if (w[0] <= 0 || w[1] <= 0 || w[0] == w[1])
       t.fail("damping_frequencies", "must be two different positive circular frequencies");
@@ -474,6 +498,8 @@ TypeDescription build_type(const CaseTable& t, const CaseTable& solid,
   opt.newmark = {dt > 0 ? dt : solid.real("dt"), solid.real("newmark_beta"),
                  solid.real("newmark_gamma")};
   opt.solver = solid.string("solver") == "dense" ? SolverKind::Dense : SolverKind::Sparse;
+  opt.corotational = t.boolean("corotational");
+  opt.corotation_passes = static_cast<int>(t.integer("corotation_passes"));
   const auto &z = t.reals("damping_ratios"), &w = t.reals("damping_frequencies");
   opt.damping = Rayleigh::from_ratios(z[0], w[0], z[1], w[1]);
   try {

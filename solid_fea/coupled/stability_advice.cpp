@@ -78,6 +78,13 @@ json advise_type(const TypeDescription& d, const CouplingStep& step, coupling::L
                " > 1.34: a coupled membrane this stiff stopped in the stability sweeps even with "
                "beta = 1/4; "
                "soften it, raise solid.type.rho, or use coupling.scheme = \"iterated\"");
+    j["corotational"] = d.fe->corotation() != nullptr;
+    if (d.fe->corotation() && ratio > limits.corotated_dt_over_t_min)
+      log.warn("type " + d.name + ": corotational with dt / T_min = " + std::to_string(ratio) +
+               " > 0.1 (the paper's rule of 2.2): the corotated force is nonlinear, and the "
+               "Newmark step keeps a free cell's energy only to about (dt / T_min)^2 (a curled "
+               "cell: 4 % at 0.37, 3e-4 at 0.058; it can blow up at 0.37); soften the shell or set "
+               "corotational = false (the solid's dt is at least one lattice step)");
   }
   const double mesh_area = d.quality.area > 0 ? d.quality.area : 1.0;
   j["areal_mass"] = d.fe ? d.fe->frame_fit().total / mesh_area : d.rigid->mass / mesh_area;

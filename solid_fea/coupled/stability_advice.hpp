@@ -5,7 +5,8 @@
 //    coupled limit dt / T_min = 1.34 that the inflated-sphere sweep ran up to;
 //  * the added mass: a fluid-filled membrane needs a mass per area rho t >= 2 (2 / l_FEA)^2 (about
 //    7 rho_f per node: the capsule's and inflated sphere's 3D sweeps), warned below it;
-//  * sub-cycling: k > 1 raises the mass a membrane needs steeply (the 1D map), warned.
+//  * sub-cycling: k > 1 raises the mass a membrane needs steeply (the 1D map), warned;
+//  * corotational shells: their nonlinear force needs the paper's dt < 0.1 T_min, warned past it.
 // The JSON it returns goes to summary.json's metrics.types.<name>; the advice is advice, never a
 // stop.
 #pragma once
@@ -27,6 +28,9 @@ struct CouplingStep {
 struct StabilityLimits {
   double dt_over_t_min = 1.34;    ///< coupled membrane, beta = 1/4 (docs/stability/sphere_3d.md)
   double node_mass_factor = 2.0;  ///< rho t >= factor (2 / l_FEA)^2
+  /// Corotational types: the paper's dt < 0.1 T_min, which the corotated step needs (test
+  /// Corotation.AStiffShellNeedsThePapersTimeStep).
+  double corotated_dt_over_t_min = 0.1;
 };
 
 /// The type's summary (mesh, material, modal analysis, mass per area, advice), logging warnings.

@@ -36,6 +36,16 @@ std::optional<NumericalInstability> broken_state(const CoupledScene& scene, cons
           "non-finite state", step, "particle " + std::to_string(q),
           "the solid state is no longer finite; last good state written for step " +
               std::to_string(last_good_step));
+    if (k.max_element_strain >= 0) {
+      if (k.max_element_strain > g.max_strain)
+        return NumericalInstability(
+            "deformation too large", step, "particle " + std::to_string(q),
+            "an element strain of " + std::to_string(k.max_element_strain) +
+                " exceeds solid.max_strain = " + std::to_string(g.max_strain) +
+                ": the corotated shell's linear stiffness no longer holds, or the coupling is "
+                "unstable; last good state written");
+      continue;
+    }
     const double size = sys.fe_type(q) ? sys.fe_type(q)->frame_fit().rms_radius() : 1.0;
     if (k.max_displacement > g.max_deformation * size)
       return NumericalInstability(

@@ -5,7 +5,9 @@
 //    are no longer finite (checked every step, in one sweep of the state blocks: the energies
 //    would need a sparse product per particle);
 //  * "deformation too large": a body-frame displacement beyond solid.max_deformation times the
-//    particle's rms radius (the small-deformation model of section 2.2 no longer holds).
+//    particle's rms radius (the small-deformation model of section 2.2 no longer holds); for a
+//    corotational type, whose triangles may turn far from the body frame, an element strain
+//    beyond solid.max_strain instead (its linear stiffness no longer holds).
 // Each returns the instability instead of throwing it, so the caller decides which state to keep.
 #pragma once
 
@@ -20,6 +22,7 @@ namespace lbfea::solid {
 struct GuardSettings {
   double volume_tolerance = 0.2;  ///< relative
   double max_deformation = 0.5;   ///< times the particle's rms radius
+  double max_strain = 0.5;        ///< corotational types: CorotatedShells::max_strain
 };
 
 /// The first membrane in `rows` whose volume left its tolerance.

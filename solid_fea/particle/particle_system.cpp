@@ -37,6 +37,12 @@ FeParticleType::FeParticleType(std::string name, FeModel model,
     for (std::size_t i = 0; i < model_.nodes.size(); ++i)
       rotary.push_back(M_.coeff(6 * i + 3, 6 * i + 3));
   fit_ = FrameFit(model_.nodes, std::move(m), std::move(rotary));
+  if (options_.corotational) {
+    if (model_.kind != ElementKind::Shell3)
+      throw std::invalid_argument("particle type " + name_ +
+                                  ": corotational elements are implemented for shells only");
+    corotation_ = std::make_unique<const CorotatedShells>(model_);
+  }
 }
 
 RigidParticleType RigidParticleType::solid_of(std::string name, SurfaceMesh s, double rho) {
@@ -191,6 +197,48 @@ ParticleSystem::FrameMotion ParticleSystem::frame_motion(const FeGroup& G, long 
           d.J.ldlt().solve(R.transpose() * G.rigid[c].angular_momentum - d.h)};
 }
 
+void ParticleSystem::step_corotated(const CorotatedShells& co, FeGroup& G, long c0, long c1,
+                                    bool first, NewmarkWorkspace& work) {
+  // The load carries f_corot - K x at the step's end, so K' stays the linear one: first at the
+  // Newmark predictor x + h v + h^2 a / 2, then, for each further pass, at the end of the pass
+  // before (a fixed point; FeTypeOptions::corotation_passes). Never at the step's start alone:
+  // a correction one step late is a restoring force that lags the motion, which feeds energy into
+  // every mode (test Corotation.ACurledCellReleasedKeepsItsEnergy).
+  const FeParticleType& T = *G.type;
+  const double h = T.stepper().params().dt;
+  const long n = G.state.x.rows();
+  auto loads_at = [&](const RowBlock& x) {
+    for (long c = c0; c < c1; ++c) {
+      for (long r = 0; r < n; ++r) G.corotated(r, c) = G.force(r, c);
+      G.element_strain[std::size_t(c)] =
+          co.add_correction(x.data() + c, x.cols(), G.corotated.data() + c, G.corotated.cols());
+    }
+  };
+  if (first) {
+    loads_at(G.state.x);
+    T.stepper().initial_acceleration(G.corotated, G.state, c0, c1);
+  }
+  for (long c = c0; c < c1; ++c)
+    for (long r = 0; r < n; ++r) {
+      G.at_start.x(r, c) = G.state.x(r, c);
+      G.at_start.v(r, c) = G.state.v(r, c);
+      G.at_start.a(r, c) = G.state.a(r, c);
+      G.evaluate_at(r, c) = G.state.x(r, c) + h * G.state.v(r, c) + 0.5 * h * h * G.state.a(r, c);
+    }
+  for (int pass = 0; pass <= T.options().corotation_passes; ++pass) {
+    if (pass > 0)
+      for (long c = c0; c < c1; ++c)
+        for (long r = 0; r < n; ++r) {
+          G.evaluate_at(r, c) = G.state.x(r, c);
+          G.state.x(r, c) = G.at_start.x(r, c);
+          G.state.v(r, c) = G.at_start.v(r, c);
+          G.state.a(r, c) = G.at_start.a(r, c);
+        }
+    loads_at(G.evaluate_at);
+    T.stepper().step(G.corotated, G.state, c0, c1, work);
+  }
+}
+
 void ParticleSystem::step_fe(FeGroup& G, const std::vector<NodalForces>& forces,
                              const std::vector<long>& ids) {
   const long P = static_cast<long>(G.poses.size());
@@ -207,6 +255,12 @@ void ParticleSystem::step_fe(FeGroup& G, const std::vector<NodalForces>& forces,
   if (static_cast<int>(work_.size()) < nthreads) work_.resize(nthreads);
   std::vector<Vec3> net_force(P), net_torque(P);
   const bool first = !G.accelerations_ready;
+  if (T.corotation() && G.corotated.cols() != P) {
+    G.corotated.resize(G.force.rows(), P);
+    G.evaluate_at.resize(G.force.rows(), P);
+    G.at_start.resize(G.force.rows(), P);
+    G.element_strain.assign(std::size_t(P), 0.0);
+  }
 #pragma omp parallel num_threads(nthreads)
   {
     const int t = omp_get_thread_num();
@@ -250,8 +304,12 @@ void ParticleSystem::step_fe(FeGroup& G, const std::vector<NodalForces>& forces,
         }
       }
     }
-    if (first) T.stepper().initial_acceleration(G.force, G.state, c0, c1);
-    T.stepper().step(G.force, G.state, c0, c1, work_[t]);
+    if (const CorotatedShells* co = T.corotation()) {
+      step_corotated(*co, G, c0, c1, first, work_[t]);
+    } else {
+      if (first) T.stepper().initial_acceleration(G.force, G.state, c0, c1);
+      T.stepper().step(G.force, G.state, c0, c1, work_[t]);
+    }
     for (long c = c0; c < c1; ++c) {
       // Rigid part: momenta from the net load; rotation by a midpoint update.
       Rigid& rg = G.rigid[c];
@@ -462,6 +520,8 @@ std::vector<ParticleSystem::StateCheck> ParticleSystem::check_state() const {
                  G.rigid[std::size_t(c)].momentum.allFinite() &&
                  G.rigid[std::size_t(c)].angular_momentum.allFinite();
       k.max_displacement = xmax[std::size_t(c)];
+      if (G.type->corotation() && G.element_strain.size() == std::size_t(P))
+        k.max_element_strain = G.element_strain[std::size_t(c)];
     }
   }
   for (std::size_t g = 0; g < rigid_.size(); ++g) {
@@ -577,6 +637,8 @@ double ParticleSystem::strain_energy(long p) const {
     return 0.5 * R.type.tether->stiffness * d * d;  // the spring's energy
   }
   const FeGroup& G = fe_[s.group];
+  if (const CorotatedShells* co = G.type->corotation())
+    return co->energy(G.state.x.data() + s.column, G.state.x.cols());
   Eigen::VectorXd x = G.state.x.col(s.column);
   return 0.5 * x.dot(G.type->K() * x);
 }

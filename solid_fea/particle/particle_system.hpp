@@ -38,6 +38,7 @@
 #include <Eigen/Core>
 
 #include "coupling_protocol/checkpoint/checkpoint.hpp"
+#include "solid_fea/assembly/corotation.hpp"
 #include "solid_fea/assembly/model.hpp"
 #include "solid_fea/integrate/newmark.hpp"
 #include "solid_fea/particle/body_frame.hpp"
@@ -49,6 +50,14 @@ struct FeTypeOptions {
   Rayleigh damping;
   NewmarkParams newmark;
   SolverKind solver = SolverKind::Sparse;
+  /// Shells: each triangle's own rotation taken out before its linear stiffness acts
+  /// (assembly/corotation.hpp); off, the paper's linear shell in the body frame.
+  bool corotational = false;
+  /// Corotational: passes after the first that re-evaluate the correction at the step's end (each
+  /// one more solve); 0 evaluates it at the Newmark predictor only. On the suspension's membrane
+  /// passes change the energy error little (test Corotation.ACurledCellReleasedKeepsItsEnergy)
+  /// and each costs an evaluation and a solve in every contact iteration.
+  int corotation_passes = 0;
 };
 
 class FeParticleType {
@@ -68,6 +77,8 @@ class FeParticleType {
   const FrameFit& frame_fit() const { return fit_; }
   const FeTypeOptions& options() const { return options_; }
   Vec3 reference_offset() const { return offset_; }  ///< centre of mass of the model as given
+  /// The corotated elements (options().corotational), or null.
+  const CorotatedShells* corotation() const { return corotation_.get(); }
 
  private:
   std::string name_;
@@ -76,6 +87,7 @@ class FeParticleType {
   FeTypeOptions options_;
   SparseMatrix K_, M_;
   std::unique_ptr<NewmarkStepper> stepper_;
+  std::unique_ptr<const CorotatedShells> corotation_;
   FrameFit fit_;
   Vec3 offset_ = Vec3::Zero();
 };
@@ -147,8 +159,9 @@ class ParticleSystem {
   Vec3 linear_momentum(long p) const;
   Vec3 angular_momentum(long p) const;  ///< about the lab origin
   double kinetic_energy(long p) const;
-  double strain_energy(
-      long p) const;  ///< x' K x / 2 in the body frame (rigid: 0, tethered: k s^2 / 2)
+  /// x' K x / 2 in the body frame, the corotated elements' sum for a corotational type (rigid: 0,
+  /// tethered: k s^2 / 2).
+  double strain_energy(long p) const;
   const FeParticleType* fe_type(long p) const;
 
   /// Per particle: whether the evolving state is finite (FE displacements, velocities and
@@ -159,6 +172,9 @@ class ParticleSystem {
   struct StateCheck {
     bool finite = true;
     double max_displacement = 0;
+    /// Corotational types: the largest element strain of the last step's final evaluation
+    /// (CorotatedShells::max_strain); -1 for the others.
+    double max_element_strain = -1;
   };
   std::vector<StateCheck> check_state() const;
 
@@ -189,6 +205,10 @@ class ParticleSystem {
     std::vector<Pose> poses;
     std::vector<Rigid> rigid;
     bool accelerations_ready = false;
+    // Corotational types: the loads with the correction, where it is evaluated, the step's start.
+    RowBlock corotated, evaluate_at;
+    StateBlocks at_start;
+    std::vector<double> element_strain;  ///< per column, the last evaluation's max_strain
   };
   struct FrameMotion {
     Vec3 velocity_body, omega_body;  ///< frame velocity and angular velocity, body axes
@@ -208,6 +228,8 @@ class ParticleSystem {
     long column = 0;
   };
   void step_fe(FeGroup& g, const std::vector<NodalForces>& forces, const std::vector<long>& ids);
+  static void step_corotated(const CorotatedShells& co, FeGroup& g, long c0, long c1, bool first,
+                             NewmarkWorkspace& work);
   void step_rigid(RigidGroup& g, const std::vector<NodalForces>& forces,
                   const std::vector<long>& ids);
   Vec3 angular_velocity(const RigidGroup& g, long column) const;

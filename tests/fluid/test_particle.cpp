@@ -379,10 +379,21 @@ TEST(ContactGuard, FluidFailureNamesTheNearestParticle) {
   const TriangleMesh a = icosphere(2, 2.0, {4.5, 4.5, 4.5}),
                      b = icosphere(2, 2.0, {12.5, 12.5, 12.5});
   std::vector<double> v(a.xyz.size(), 0.0);
-  const std::string w =
-      with_nearest_particle("node (12,12,13)", {{a.xyz, v, a.triangles}, {b.xyz, v, b.triangles}});
+  using lbfea::coupling::protocol::Region;
+  const Region walls = Region::whole({32, 32, 32}, {false, false, false}, {false, false, false});
+  const std::string w = with_nearest_particle(
+      "node (12,12,13)", {{a.xyz, v, a.triangles}, {b.xyz, v, b.triangles}}, walls);
   EXPECT_EQ(w.rfind("node (12,12,13), nearest particle 1 (centroid 1.0", 0), 0u) << w;
-  EXPECT_EQ(with_nearest_particle("particle 0", {{a.xyz, v, a.triangles}}), "particle 0");
+  EXPECT_EQ(with_nearest_particle("particle 0", {{a.xyz, v, a.triangles}}, walls), "particle 0");
+  // Across a periodic face: node (30,4,4) is 6 from particle 0's centroid (4.5, 4.5, 4.5) through
+  // the x face of a 32 box, 18 from particle 1's directly; a Lees-Edwards y face wraps too.
+  const Region periodic = Region::whole({32, 32, 32}, {true, false, true}, {false, true, false});
+  const std::string across = with_nearest_particle(
+      "node (30,4,4)", {{a.xyz, v, a.triangles}, {b.xyz, v, b.triangles}}, periodic);
+  EXPECT_EQ(across.rfind("node (30,4,4), nearest particle 0 (centroid 6.0", 0), 0u) << across;
+  const std::string sheared = with_nearest_particle(
+      "node (4,30,4)", {{a.xyz, v, a.triangles}, {b.xyz, v, b.triangles}}, periodic);
+  EXPECT_EQ(sheared.rfind("node (4,30,4), nearest particle 0 (centroid 6.0", 0), 0u) << sheared;
 }
 
 // The geodesic sphere of frequency n (icosphere.hpp): 20 n^2 triangles, 10 n^2 + 2 nodes, every

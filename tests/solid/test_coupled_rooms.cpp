@@ -217,6 +217,42 @@ TEST(StabilityAdvice, MembraneMassLimitScalesWithTheMeshSquared) {
   EXPECT_LT(membrane_areal_mass_limit(1.5), 6.0);
 }
 
+TEST(StabilityAdvice, ACorotationalTypePastThePapersTimeStepIsWarned) {
+  // Guards the corotated shell's time-step rule (test
+  // Corotation.AStiffShellNeedsThePapersTimeStep): the red cell of the CI suspension (dt = 0.058
+  // T_min) passes quietly, the stiff shell of that test (0.37 T_min) is warned; the linear shell is
+  // not, at any dt.
+  const SurfaceMesh mesh = rbc_surface(16.0, 2.0);
+  ShellSection stiff;
+  stiff.material = {1.0, 0.48, 1.0};
+  stiff.thickness = 0.3;
+  auto warned = [&](const ShellSection& s, bool corotational) {
+    FeTypeOptions opt;
+    opt.corotational = corotational;
+    TypeDescription d;
+    d.name = "rbc";
+    d.kind = TypeKind::Shell;
+    d.fe =
+        std::make_shared<FeParticleType>("rbc", FeModel::shell_model(mesh, s), mesh.triangles, opt);
+    d.quality = quality(mesh);
+    d.shell = s;
+    const auto file =
+        std::filesystem::temp_directory_path() / ("advice_" + std::to_string(::getpid()) + ".log");
+    lbfea::coupling::Log log;
+    log.open(file, "test");
+    const nlohmann::json j = advise_type(d, {}, log);
+    EXPECT_EQ(j.value("corotational", !corotational), corotational);
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::filesystem::remove(file);
+    return text.str().find("corotational with dt / T_min") != std::string::npos;
+  };
+  EXPECT_FALSE(warned(from_membrane(0.036, 0.0058, 0.48, 6.0), true));
+  EXPECT_TRUE(warned(stiff, true));
+  EXPECT_FALSE(warned(stiff, false));
+}
+
 TEST(Verification, CoupledStudiesAreThePaperChecksAndThePair) {
   // Guards the table: the paper's coupled checks (3.1, 3.2, 3.3, 3.5, Fig. 11's cubic array and
   // 3.6's red cell) and the passing pair of the near-contact model (2.5), each once, none of the

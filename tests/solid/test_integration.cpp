@@ -215,6 +215,20 @@ TEST(SolidCases, BadPoissonRatioIsAnInputError) {
   fs::remove_all(dir);
 }
 
+// Guards: the corotated elements exist for shells only; on a solid type the key is an input error
+// naming the line, not a silently ignored option.
+TEST(SolidCases, CorotationalSolidTypeIsAnInputError) {
+  fs::path dir = fresh_dir("corot");
+  write(dir / "c.toml",
+        "[run]\nsteps = 1\n[solid]\n[[solid.type]]\nname = \"s\"\nkind = \"solid\"\n"
+        "corotational = true\n[[solid.particle]]\ntype = \"s\"\n");
+  std::string err;
+  EXPECT_EQ(run((dir / "c.toml").string() + " --out " + (dir / "out").string(), &err), 2);
+  EXPECT_NE(err.find("c.toml:7"), std::string::npos) << err;
+  EXPECT_NE(err.find("shell types only"), std::string::npos) << err;
+  fs::remove_all(dir);
+}
+
 // Guards: a particle naming no type is refused before the run (exit 2, the known types listed).
 TEST(SolidCases, UnknownParticleTypeIsAnInputError) {
   fs::path dir = fresh_dir("unknown");
