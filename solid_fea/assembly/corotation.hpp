@@ -26,9 +26,12 @@
 //                      motion; M = sum (p_i - p_c) x R_e f_d + R_e J(theta_d)^-T m_d, the moment
 //                      that R_e's own turn takes out; f_e is then self-equilibrated).
 // The Newmark operator K' keeps the linear K (factorised once, as the paper's speed needs): the
-// step's load carries the difference f_corot(x) - K x of the step's start, zero to second order
-// in the turns, so small turns give the linear shell's result and a rigid turn of any size of one
-// triangle costs no energy.
+// step's load carries the difference f_corot(x) - K x, evaluated at the Newmark predictor
+// x + h v + h^2 a / 2 (ParticleSystem::step_corotated; at the step's start it would lag the
+// motion and feed energy into every mode). The difference is second order in the displacements,
+// so small ones give the linear shell's result, and a rigid turn of any size of one triangle
+// costs no energy. The step is the trapezoidal rule on a nonlinear force: it needs the paper's
+// dt < 0.1 T_min (test Corotation.AStiffShellNeedsThePapersTimeStep).
 #pragma once
 
 #include <array>
