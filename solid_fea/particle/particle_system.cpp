@@ -203,7 +203,10 @@ void ParticleSystem::step_corotated(const CorotatedShells& co, FeGroup& G, long 
   // Newmark predictor x + h v + h^2 a / 2, then, for each further pass, at the end of the pass
   // before (a fixed point; FeTypeOptions::corotation_passes). Never at the step's start alone:
   // a correction one step late is a restoring force that lags the motion, which feeds energy into
-  // every mode (test Corotation.ACurledCellReleasedKeepsItsEnergy).
+  // every mode (test Corotation.ACurledCellReleasedKeepsItsEnergy). The predictor's correction
+  // depends on the start state only, so it is kept for re-solves from the same state
+  // (FeGroup::CorotationCache; test Corotation.ACopyOfTheSystemStepsAsAFreshOne).
+  using GroupCache = FeGroup::CorotationCache;
   const FeParticleType& T = *G.type;
   const double h = T.stepper().params().dt;
   const long n = G.state.x.rows();
@@ -225,15 +228,37 @@ void ParticleSystem::step_corotated(const CorotatedShells& co, FeGroup& G, long 
       G.at_start.a(r, c) = G.state.a(r, c);
       G.evaluate_at(r, c) = G.state.x(r, c) + h * G.state.v(r, c) + 0.5 * h * h * G.state.a(r, c);
     }
-  for (int pass = 0; pass <= T.options().corotation_passes; ++pass) {
-    if (pass > 0)
-      for (long c = c0; c < c1; ++c)
-        for (long r = 0; r < n; ++r) {
-          G.evaluate_at(r, c) = G.state.x(r, c);
-          G.state.x(r, c) = G.at_start.x(r, c);
-          G.state.v(r, c) = G.at_start.v(r, c);
-          G.state.a(r, c) = G.at_start.a(r, c);
-        }
+  // Pass 0, at the predictor: from the cache where this start state was seen (the near-contact
+  // iteration's re-solves), else evaluated and kept.
+  GroupCache& K = *G.corotation_cache;
+  for (long c = c0; c < c1; ++c) {
+    bool seen = K.valid[std::size_t(c)] != 0;
+    for (long r = 0; seen && r < n; ++r)
+      seen = K.start.x(r, c) == G.state.x(r, c) && K.start.v(r, c) == G.state.v(r, c) &&
+             K.start.a(r, c) == G.state.a(r, c);
+    if (!seen) {
+      for (long r = 0; r < n; ++r) {
+        K.correction(r, c) = 0.0;
+        K.start.x(r, c) = G.state.x(r, c);
+        K.start.v(r, c) = G.state.v(r, c);
+        K.start.a(r, c) = G.state.a(r, c);
+      }
+      K.strain[std::size_t(c)] = co.add_correction(G.evaluate_at.data() + c, G.evaluate_at.cols(),
+                                                   K.correction.data() + c, K.correction.cols());
+      K.valid[std::size_t(c)] = 1;
+    }
+    for (long r = 0; r < n; ++r) G.corotated(r, c) = G.force(r, c) + K.correction(r, c);
+    G.element_strain[std::size_t(c)] = K.strain[std::size_t(c)];
+  }
+  T.stepper().step(G.corotated, G.state, c0, c1, work);
+  for (int pass = 1; pass <= T.options().corotation_passes; ++pass) {
+    for (long c = c0; c < c1; ++c)
+      for (long r = 0; r < n; ++r) {
+        G.evaluate_at(r, c) = G.state.x(r, c);
+        G.state.x(r, c) = G.at_start.x(r, c);
+        G.state.v(r, c) = G.at_start.v(r, c);
+        G.state.a(r, c) = G.at_start.a(r, c);
+      }
     loads_at(G.evaluate_at);
     T.stepper().step(G.corotated, G.state, c0, c1, work);
   }
@@ -260,6 +285,12 @@ void ParticleSystem::step_fe(FeGroup& G, const std::vector<NodalForces>& forces,
     G.evaluate_at.resize(G.force.rows(), P);
     G.at_start.resize(G.force.rows(), P);
     G.element_strain.assign(std::size_t(P), 0.0);
+    auto cache = std::make_shared<FeGroup::CorotationCache>();
+    cache->start.resize(G.force.rows(), P);
+    cache->correction.resize(G.force.rows(), P);
+    cache->strain.assign(std::size_t(P), 0.0);
+    cache->valid.assign(std::size_t(P), 0);
+    G.corotation_cache = std::move(cache);
   }
 #pragma omp parallel num_threads(nthreads)
   {

@@ -209,6 +209,18 @@ class ParticleSystem {
     RowBlock corotated, evaluate_at;
     StateBlocks at_start;
     std::vector<double> element_strain;  ///< per column, the last evaluation's max_strain
+    /// The correction at the predictor of the start state it was evaluated for, per column,
+    /// shared by copies of the system: the near-contact iteration of (2.19) restores the state
+    /// at t and steps again, and the predictor, so the correction, is the same each time. Keyed
+    /// by the start state itself (compared exactly), so a copy that evolved differently
+    /// evaluates its own. Copies sharing it must not step concurrently.
+    struct CorotationCache {
+      StateBlocks start;
+      RowBlock correction;
+      std::vector<double> strain;
+      std::vector<char> valid;
+    };
+    std::shared_ptr<CorotationCache> corotation_cache;
   };
   struct FrameMotion {
     Vec3 velocity_body, omega_body;  ///< frame velocity and angular velocity, body axes

@@ -338,3 +338,46 @@ TEST(Corotation, AStiffShellNeedsThePapersTimeStep) {
   EXPECT_GT(worst[0] / worst[1], 3.0);
   EXPECT_GT(worst[1] / worst[2], 3.0);
 }
+
+TEST(Corotation, ACopyOfTheSystemStepsAsAFreshOne) {
+  // The correction at the predictor is kept across copies of the system (the near-contact
+  // iteration restores the state at t and steps again), keyed by the start state: a copy that
+  // steps from the same state with another load, and one that evolved differently, must give
+  // what a system built afresh gives, bit for bit.
+  const ShellSection s = from_membrane(0.036, 0.0058, 0.48, 6.0);
+  const SurfaceMesh mesh = rbc_surface(16.0, 2.0);
+  FeTypeOptions opt;
+  opt.corotational = true;
+  auto type =
+      std::make_shared<FeParticleType>("rbc", FeModel::shell_model(mesh, s), mesh.triangles, opt);
+  auto fresh = [&] {
+    ParticleSystem sys;
+    sys.add_type(type);
+    sys.add_particle(0, {});
+    const Eigen::VectorXd x0 = curl(type->model(), 0.3);
+    sys.set_body_state(0, x0, Eigen::VectorXd::Zero(x0.size()));
+    sys.step({});  // accelerations ready, and a cached correction for this start
+    return sys;
+  };
+  auto load = [&](double f) {
+    NodalForces n;
+    n.force = Eigen::Matrix3Xd::Zero(3, long(mesh.nodes.size()));
+    n.moment = Eigen::Matrix3Xd::Zero(3, long(mesh.nodes.size()));
+    n.force(2, 0) = f;
+    return std::vector<NodalForces>{n};
+  };
+  const ParticleSystem start = fresh();
+  ParticleSystem a = start;
+  a.step(load(1e-3));  // fills the shared cache for `start`
+  ParticleSystem b = start;
+  b.step(load(-2e-3));  // the same start, another load: the cached correction
+  ParticleSystem b_ref = fresh();
+  b_ref.step(load(-2e-3));
+  EXPECT_EQ(b.body_displacement(0), b_ref.body_displacement(0));
+  a.step(load(1e-3));  // evolved differently from b: evaluates its own
+  ParticleSystem a_ref = fresh();
+  a_ref.step(load(1e-3));
+  a_ref.step(load(1e-3));
+  EXPECT_EQ(a.body_displacement(0), a_ref.body_displacement(0));
+  EXPECT_NE(a.body_displacement(0), b.body_displacement(0));
+}
