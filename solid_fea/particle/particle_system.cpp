@@ -221,11 +221,15 @@ void ParticleSystem::step_corotated(const CorotatedShells& co, FeGroup& G, long 
     loads_at(G.state.x);
     T.stepper().initial_acceleration(G.corotated, G.state, c0, c1);
   }
+  // The step's start is copied only for the further passes, which step from it again.
+  const bool again = T.options().corotation_passes > 0;
   for (long c = c0; c < c1; ++c)
     for (long r = 0; r < n; ++r) {
-      G.at_start.x(r, c) = G.state.x(r, c);
-      G.at_start.v(r, c) = G.state.v(r, c);
-      G.at_start.a(r, c) = G.state.a(r, c);
+      if (again) {
+        G.at_start.x(r, c) = G.state.x(r, c);
+        G.at_start.v(r, c) = G.state.v(r, c);
+        G.at_start.a(r, c) = G.state.a(r, c);
+      }
       G.evaluate_at(r, c) = G.state.x(r, c) + h * G.state.v(r, c) + 0.5 * h * h * G.state.a(r, c);
     }
   // Pass 0, at the predictor: from the cache where this start state was seen (the near-contact

@@ -189,11 +189,12 @@ struct Release {
   double worst[2] = {0, 0};
   double smallest_strain = 1;
 };
-Release release(const ShellSection& s, double alpha, double dt, int steps) {
+Release release(const ShellSection& s, double alpha, double dt, int steps, int passes = 0) {
   const SurfaceMesh mesh = rbc_surface(16.0, 2.0);
   FeTypeOptions opt;
   opt.newmark.dt = dt;
   opt.corotational = true;
+  opt.corotation_passes = passes;
   auto type =
       std::make_shared<FeParticleType>("rbc", FeModel::shell_model(mesh, s), mesh.triangles, opt);
   ParticleSystem sys;
@@ -253,6 +254,9 @@ TEST(Corotation, ACurledCellReleasedKeepsItsEnergy) {
       EXPECT_LT(r.worst[1], 1.5 * r.worst[0] + 1e-4) << "alpha " << alpha;
     }
   }
+  // One further pass (re-solve at the first solve's end): the same bound at alpha 0.1.
+  const Release again = release(s, 0.1, 1.0, 3000, 1);
+  EXPECT_LT(std::max(again.worst[0], again.worst[1]), 1e-3);
 }
 
 TEST(Corotation, TheLeftJacobianMapsAdditiveToSpatialTurns) {
