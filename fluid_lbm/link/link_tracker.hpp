@@ -51,6 +51,17 @@ class LinkTracker {
 
   std::int64_t rebuilds() const { return rebuilds_; }
 
+  /// A (node, direction) some listed segment may cut, sorted by (node, direction); its reverse
+  /// link (the other end of the same segment, an index in this list, -1 when not in the box) and
+  /// far node.
+  struct Link {
+    std::int64_t node, far;
+    std::int32_t dir, reverse;
+  };
+  /// Every link the current list can report (a superset of each find() until the next rebuild,
+  /// which rebuilds() counts): a link another surface's list lacks cannot be cut by both.
+  const std::vector<Link>& candidate_links() const { return links_; }
+
  private:
   void rebuild(const LatticeExtent& lattice, const SurfaceView& surface);
   bool still_valid(const LatticeExtent& lattice, const SurfaceView& surface) const;
@@ -66,12 +77,6 @@ class LinkTracker {
   struct Candidate {
     std::int32_t x, y, z;
     std::int32_t forward, reverse;
-  };
-  /// A (node, direction) some candidate may cut, sorted by (node, direction); its reverse link
-  /// (the other end of the same segment) and far node.
-  struct Link {
-    std::int64_t node, far;
-    std::int32_t dir, reverse;
   };
   /// This step's nearest crossing of a link (q > 1: none).
   struct Best {

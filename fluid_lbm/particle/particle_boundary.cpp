@@ -67,6 +67,14 @@ std::size_t nearest_node(const SurfaceState& s, const std::array<double, 3>& p) 
 
 }  // namespace
 
+namespace {
+/// A link's moving-wall mass per step, -6 w_i c_i . u_b.
+double moving_wall_mass(const MovingLink& l) {
+  return -6.0 * weight(l.dir) *
+         (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
+}
+}  // namespace
+
 ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<ParticleSpec> particles)
     : fluid_(fluid), specs_(std::move(particles)), state_(specs_.size()) {
   const Grid& g = fluid.grid;
@@ -81,6 +89,10 @@ ParticleBoundary::ParticleBoundary(const FluidParams& fluid, std::vector<Particl
                               fluid.faces.lees_edwards_offset_velocity(), g.nx, g.ny);
   }
   mask_.assign(std::size_t(g.interior_nodes()), 0);
+  if (std::uint64_t(mask_.size()) * Q > std::uint64_t(UINT32_MAX))
+    throw std::length_error(
+        "particle boundary: the lattice has more than 2^32 links (about 226 million nodes), "
+        "beyond the 32-bit link keys");
   scratch_.assign(mask_.size(), 0);
   const bool membranes = std::any_of(specs_.begin(), specs_.end(), [](const ParticleSpec& s) {
     return s.kind == ParticleKind::Membrane;
@@ -205,6 +217,8 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // surfaces must stay a lattice spacing apart along every lattice line through a fluid node
   // between them. With the model, a link that grazes one surface on its way into another (gaps of
   // a fraction of a spacing) bounces back from the surface it meets first.
+  list_candidates();
+  flag_rebuilt();
   lap(seconds_.find);
   u.shared = settle_close_links(close, solver.time());
   lap(seconds_.settle);
@@ -311,10 +325,16 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   const std::vector<LinkCut>& found =
       st.tracker.find(lattice_, SurfaceView{st.shifted, s.triangles}, side);
   st.u.searches = st.tracker.rebuilds() - searches;
+  // Links two particles share are flagged as they are made (settle_close_links), from listed_,
+  // which holds every list but those rebuilt in this update; a particle whose list was rebuilt
+  // is flagged after list_candidates has counted it (flag_rebuilt).
+  st.flag_inline = st.u.searches == 0 && !listed_.empty();
+  st.flagged.clear();
   const std::vector<std::int32_t>& reverse = st.tracker.reverse();
   const std::vector<std::int64_t>& far_node = st.tracker.far();
   st.cuts.clear();
   st.links.clear();
+  st.unlisted.clear();
   // The crossing points (for load()) are found from these when asked.
   st.xyz.assign(s.xyz.begin(), s.xyz.end());
   st.triangles.assign(s.triangles.begin(), s.triangles.end());
@@ -373,23 +393,24 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   const std::size_t from_cast = st.cuts.size();
   for (const LinkCut& cut : reverses) add_link(st, s, cut);
   if (solid) add_unmatched_links(p, s, found);
-  if (st.cuts.size() > from_cast) sort_links(st);
+  if (st.cuts.size() > from_cast) {
+    sort_links(st);
+    for (Flag& f : st.flagged)  // their links moved
+      f.index =
+          std::size_t(std::lower_bound(st.cuts.begin(), st.cuts.end(), f,
+                                       [](const LinkCut& l, const Flag& g) {
+                                         return l.node != g.node ? l.node < g.node : l.dir < g.dir;
+                                       }) -
+                      st.cuts.begin());
+  }
+  link_mass_rate(st);  // while its links are in cache
   // An image's triangle is the real surface's (the first copy of `s`): the solid spreads the
   // force there, and crossing_point() finds the crossing on the particle itself.
   if (st.images.copies() > 1) {
     const std::int32_t real = std::int32_t(s.triangles.size() / 3) / st.images.copies();
     for (LinkCut& cut : st.cuts) cut.triangle %= real;
   }
-  link_mass_rate(st);  // while its links are in cache
 }
-
-namespace {
-/// A link's moving-wall mass per step, -6 w_i c_i . u_b.
-double moving_wall_mass(const MovingLink& l) {
-  return -6.0 * weight(l.dir) *
-         (c[l.dir][0] * l.ub[0] + c[l.dir][1] * l.ub[1] + c[l.dir][2] * l.ub[2]);
-}
-}  // namespace
 
 // A link through a Lees-Edwards face is booked as none: its two ends are different crossings (the
 // image is displaced by Delta) seen in frames U apart, whose moving-wall terms do not cancel as a
@@ -416,7 +437,7 @@ bool ParticleBoundary::through_shear_face(const MovingLink& l) const {
   return (y == lattice_.ny - 1 && c[l.dir][1] == 1) || (y == 0 && c[l.dir][1] == -1);
 }
 
-void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut& cut) {
+void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut& cut) const {
   const std::int32_t* t = &s.triangles[3 * std::size_t(cut.triangle)];
   const double b[3] = {1.0 - cut.b1 - cut.b2, cut.b1, cut.b2};
   MovingLink l;
@@ -426,6 +447,27 @@ void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut&
     for (int a = 0; a < 3; ++a) l.ub[a] += b[v] * s.velocity[3 * std::size_t(t[v]) + a];
   st.cuts.push_back(cut);
   st.links.push_back(l);
+  if (st.flag_inline && shared_candidate(cut))
+    st.flagged.push_back({cut.node, st.cuts.size() - 1, cut.dir, cut.q});
+}
+
+bool ParticleBoundary::shared_candidate(const LinkCut& cut) const {
+  const std::size_t node = std::size_t(cut.node);
+  return (twice_[node] >> cut.dir & 1u) != 0 ||
+         (!once_.empty() && (once_[node] >> opposite(cut.dir) & 1u) != 0);
+}
+
+void ParticleBoundary::flag_rebuilt() {
+  const std::ptrdiff_t n = std::ptrdiff_t(state_.size());
+  if (n < 2) return;
+#pragma omp parallel for schedule(dynamic)
+  for (std::ptrdiff_t p = 0; p < n; ++p) {
+    State& st = state_[std::size_t(p)];
+    if (st.flag_inline) continue;
+    for (std::size_t k = 0; k < st.cuts.size(); ++k)
+      if (shared_candidate(st.cuts[k]))
+        st.flagged.push_back({st.cuts[k].node, k, st.cuts[k].dir, st.cuts[k].q});
+  }
 }
 
 std::array<double, 3> ParticleBoundary::crossing_point(const State& st, const LinkCut& cut) {
@@ -481,6 +523,7 @@ void ParticleBoundary::add_unmatched_links(std::size_t p, const SurfaceState& s,
         }
       }
       add_link(st, s, LinkCut{r, i, best, 0.5, 1.0 / 3.0, 1.0 / 3.0});
+      st.unlisted.push_back(r);
       ++st.u.unmatched;
     }
 }
@@ -550,6 +593,64 @@ std::vector<std::pair<std::size_t, std::size_t>> ParticleBoundary::close_pairs(
   return pairs;
 }
 
+void ParticleBoundary::list_candidates() {
+  const std::ptrdiff_t n = std::ptrdiff_t(state_.size());
+  if (n < 2) return;
+  if (listed_.empty()) {
+    listed_.assign(mask_.size() * std::size_t(Q), 0);
+    twice_.assign(mask_.size(), 0);
+  }
+  if (!allow_close_ && once_.empty()) {  // the link-wise gap is judged from here on
+    once_.assign(mask_.size(), 0);
+    for (std::size_t key = 0; key < listed_.size(); ++key)
+      if (listed_[key] >= 1) once_[key / Q] |= 1u << (key % Q);
+  }
+  // The counts first, then the bits of the lattice links whose counts changed (once every
+  // rebuilt list is counted).
+#pragma omp parallel for schedule(dynamic)
+  for (std::ptrdiff_t p = 0; p < n; ++p) {
+    State& st = state_[std::size_t(p)];
+    st.relisted = st.tracker.rebuilds() != st.listed_at;
+    if (!st.relisted) continue;
+    // Two lists hold a lattice link only where two surfaces come within a skin of one segment:
+    // the counts stay small (one byte).
+    for (std::uint32_t key : st.listed)
+      std::atomic_ref<std::uint8_t>(listed_[key]).fetch_sub(1, std::memory_order_relaxed);
+    std::swap(st.listed, st.unlisted_keys);
+    st.listed.clear();
+    for (const LinkTracker::Link& l : st.tracker.candidate_links()) {
+      const std::uint32_t key = std::uint32_t(l.node * Q + l.dir);
+      st.listed.push_back(key);
+      std::atomic_ref<std::uint8_t>(listed_[key]).fetch_add(1, std::memory_order_relaxed);
+    }
+    st.listed_at = st.tracker.rebuilds();
+  }
+  const auto set_bits = [&](std::uint32_t key) {
+    const std::size_t node = key / Q;
+    const std::uint32_t bit = 1u << (key % Q);
+    const std::uint8_t count = listed_[key];
+    std::atomic_ref<std::uint32_t> two(twice_[node]);
+    if (count >= 2)
+      two.fetch_or(bit, std::memory_order_relaxed);
+    else
+      two.fetch_and(~bit, std::memory_order_relaxed);
+    if (once_.empty()) return;
+    std::atomic_ref<std::uint32_t> one(once_[node]);
+    if (count >= 1)
+      one.fetch_or(bit, std::memory_order_relaxed);
+    else
+      one.fetch_and(~bit, std::memory_order_relaxed);
+  };
+#pragma omp parallel for schedule(dynamic)
+  for (std::ptrdiff_t p = 0; p < n; ++p) {
+    State& st = state_[std::size_t(p)];
+    if (!st.relisted) continue;
+    for (std::uint32_t key : st.unlisted_keys) set_bits(key);
+    for (std::uint32_t key : st.listed) set_bits(key);
+    st.unlisted_keys.clear();
+  }
+}
+
 std::int64_t ParticleBoundary::settle_close_links(
     const std::vector<std::pair<std::size_t, std::size_t>>& close, long step) {
   if (close.empty()) return 0;
@@ -562,72 +663,55 @@ std::int64_t ParticleBoundary::settle_close_links(
   std::vector<std::size_t> involved;
   for (std::size_t p = 0; p < n; ++p)
     if (!near[p].empty()) involved.push_back(p);
-  // Links of two particles can meet only at a node both reach: each particle marks its links'
-  // directions per node (an atomic OR, particles in parallel); a link that finds its own or its
-  // opposite direction already marked flags the node. Which particle flags a node depends on the
-  // threads' order, the set of flagged nodes does not, and each flagged node is then judged from
-  // every particle's links there, so the outcome is the same for any thread count.
-  // Each entry holds the update it was written in (high 32 bits) beside the mask, so no pass is
-  // needed to clear the masks afterwards: an entry from an older update reads as empty.
-  if (dirs_.empty()) dirs_.assign(mask_.size(), 0);
-  if (++generation_ == 0) {  // 2^32 updates: start the count again
-    std::fill(dirs_.begin(), dirs_.end(), 0);
-    generation_ = 1;
-  }
-  const std::uint64_t stamp = std::uint64_t(generation_) << 32;
-  // With the near-contact model two surfaces may come closer than a spacing, and only links of
-  // one direction at one node need settling (a node between the two surfaces, with opposite
-  // links, is judged only without the model): flag those alone. (Between packed cells most nodes
-  // in a gap of one or two spacings have opposite links: bench-suspension's settle stage.)
-  const std::uint64_t opposite_counts = allow_close_ ? 0 : ~std::uint64_t(0);
-  std::vector<std::vector<std::int64_t>> flagged(n);
-  const std::ptrdiff_t m = std::ptrdiff_t(involved.size());
-#pragma omp parallel for schedule(dynamic)
-  for (std::ptrdiff_t j = 0; j < m; ++j) {
-    const std::size_t p = involved[std::size_t(j)];
-    for (const LinkCut& l : state_[p].cuts) {
-      const std::uint64_t bit = 1u << l.dir, opp = 1u << opposite(l.dir);
-      std::atomic_ref<std::uint64_t> entry(dirs_[std::size_t(l.node)]);
-      std::uint64_t old = entry.load(std::memory_order_relaxed), mine;
-      do {
-        mine = (old & ~0xffffffffull) == stamp ? old : stamp;
-      } while (!entry.compare_exchange_weak(old, mine | bit, std::memory_order_relaxed));
-      if (mine & (bit | (opp & opposite_counts))) flagged[p].push_back(l.node);
-    }
-  }
-
-  std::vector<std::pair<std::int64_t, std::size_t>> nodes;  // (flagged node, a particle there)
-  for (std::size_t p = 0; p < n; ++p)
-    for (std::int64_t k : flagged[p]) nodes.emplace_back(k, p);
-  if (nodes.empty()) return 0;
-  std::sort(nodes.begin(), nodes.end());
+  // Links of two particles can meet only where both surfaces' link lists (LinkTracker) hold the
+  // same (node, direction): listed_ counts, per lattice link, the lists that hold it
+  // (list_candidates, updated when a list is rebuilt, about once in 25 steps), and each link
+  // whose lattice link two lists hold was flagged as it was made (add_link, flag_rebuilt:
+  // shared_candidate). Both links of a pair that meets are flagged, so judging the flagged links
+  // node by node compares every pair of links that can meet, for any thread count; a link no
+  // list holds (a solid's link the cast missed) is judged with every link at its node.
   struct At {
+    std::int64_t node;
     std::size_t particle, index;
     int dir;
     double q;
   };
+  std::vector<At> all;
+  for (std::size_t p : involved) {
+    const State& st = state_[p];
+    for (const Flag& f : st.flagged) all.push_back({f.node, p, f.index, f.dir, f.q});
+    for (std::int64_t r : st.unlisted) {
+      const auto gather = [&](std::size_t o) {
+        const std::vector<LinkCut>& cuts = state_[o].cuts;
+        auto it =
+            std::lower_bound(cuts.begin(), cuts.end(), r,
+                             [](const LinkCut& l, std::int64_t node) { return l.node < node; });
+        for (; it != cuts.end() && it->node == r; ++it)
+          all.push_back({r, o, std::size_t(it - cuts.begin()), it->dir, it->q});
+      };
+      // Every particle with links at r is close to p (both boxes, grown by a link length, hold r).
+      gather(p);
+      for (std::size_t o : near[p]) gather(o);
+    }
+  }
+  if (all.empty()) return 0;
+  std::sort(all.begin(), all.end(), [](const At& a, const At& b) {
+    if (a.node != b.node) return a.node < b.node;
+    if (a.dir != b.dir) return a.dir < b.dir;
+    return a.particle != b.particle ? a.particle < b.particle : a.index < b.index;
+  });
+  all.erase(std::unique(all.begin(), all.end(),
+                        [](const At& a, const At& b) {
+                          return a.node == b.node && a.particle == b.particle && a.index == b.index;
+                        }),
+            all.end());
   std::vector<std::vector<std::size_t>> drop(n);
   std::int64_t dropped = 0;
-  std::vector<At> at;
-  for (std::size_t k = 0; k < nodes.size(); ++k) {
-    const std::int64_t r = nodes[k].first;
-    if (k > 0 && nodes[k - 1].first == r) continue;
-    // Every particle with links at r is close to the one that flagged it (both boxes, grown by a
-    // link length, hold r).
-    at.clear();
-    const std::size_t flagger = nodes[k].second;
-    auto gather = [&](std::size_t p) {
-      const std::vector<LinkCut>& cuts = state_[p].cuts;
-      auto it = std::lower_bound(cuts.begin(), cuts.end(), r,
-                                 [](const LinkCut& l, std::int64_t node) { return l.node < node; });
-      for (; it != cuts.end() && it->node == r; ++it)
-        at.push_back({p, std::size_t(it - cuts.begin()), it->dir, it->q});
-    };
-    gather(flagger);
-    for (std::size_t q : near[flagger]) gather(q);
-    std::sort(at.begin(), at.end(), [](const At& a, const At& b) {
-      return a.dir != b.dir ? a.dir < b.dir : a.particle < b.particle;
-    });
+  for (std::size_t first = 0, last = 0; first < all.size(); first = last) {
+    const std::int64_t r = all[first].node;
+    for (last = first; last < all.size() && all[last].node == r; ++last) {
+    }
+    const std::span<const At> at(all.data() + first, last - first);
     for (std::size_t a = 0; a < at.size(); ++a)
       for (std::size_t b = a + 1; b < at.size(); ++b) {
         if (at[a].particle == at[b].particle) continue;

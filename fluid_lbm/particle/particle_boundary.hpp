@@ -194,6 +194,14 @@ class ParticleBoundary {
   void restore(const coupling::checkpoint::Saved& in);
 
  private:
+  /// A link flagged for settle_close_links: its node, index in the particle's links, direction
+  /// and crossing.
+  struct Flag {
+    std::int64_t node;
+    std::size_t index;
+    int dir;
+    double q;
+  };
   /// Per particle: what the next update starts from, and this update's links.
   struct State {
     std::vector<std::int64_t> inside;  ///< sorted
@@ -213,7 +221,29 @@ class ParticleBoundary {
     BoundaryUpdate u;
     double mass_rate = 0.0;     ///< of its links' moving-wall terms (link_mass_rate)
     bool crossed_face = false;  ///< one of its links goes through a Lees-Edwards face
+    /// The lattice links (node * 19 + direction) its tracker's list held when counted in listed_,
+    /// and the tracker's rebuild count then.
+    std::vector<std::uint32_t> listed;
+    std::int64_t listed_at = 0;
+    std::vector<std::uint32_t> unlisted_keys;  ///< list_candidates: the list just replaced
+    bool relisted = false;                     ///< list_candidates: its list was counted anew
+    std::vector<std::int64_t> unlisted;        ///< nodes of this update's links no list holds
+    /// Nodes of this update's links that another particle's list may hold too (shared_candidate),
+    /// flagged as the links are made (flag_inline: its list was not rebuilt in this update) or
+    /// after list_candidates (flag_rebuilt).
+    std::vector<Flag> flagged;
+    bool flag_inline = false;
   };
+  /// Whether another particle's link list may hold this link's lattice link (listed_ holds it
+  /// twice), or without the near-contact model the opposite one (a link-wise gap to judge).
+  /// listed_ counts the particle's own list too, so this flags a superset.
+  bool shared_candidate(const LinkCut& cut) const;
+  /// Flags (shared_candidate) the links of the particles whose lists this update rebuilt, once
+  /// list_candidates has counted them.
+  void flag_rebuilt();
+  /// Counts in listed_ the lists rebuilt since the last call (the old list's links out, the new
+  /// one's in); particles in parallel.
+  void list_candidates();
   /// Particle p's mass rate and face crossing from its links (st.mass_rate, st.crossed_face).
   void link_mass_rate(State& st) const;
   /// One link's moving-wall mass per step, -6 w_i c_i . u_b (0 through a Lees-Edwards face).
@@ -239,7 +269,9 @@ class ParticleBoundary {
                                    long step, const std::string& what) const;
   void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
   void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
-  static void add_link(State& st, const SurfaceState& s, const LinkCut& cut);
+  /// Appends a link with u_b interpolated at its crossing, sums its moving-wall mass rate and
+  /// flags it where another list may hold it.
+  void add_link(State& st, const SurfaceState& s, const LinkCut& cut) const;
   /// The link leaves the box through a Lees-Edwards face (from the top layer up, the bottom down).
   bool through_shear_face(const MovingLink& l) const;
   /// Where a link crosses the surface it was found on (solver frame, unwrapped).
@@ -254,8 +286,12 @@ class ParticleBoundary {
   /// Between Lees-Edwards faces with membranes: the nodes inside one (for the faces'
   /// interpolation next to a surface, FluidSolver::set_membrane_inside); else empty.
   std::vector<std::uint8_t> inside_;
-  std::vector<std::uint64_t> dirs_;  ///< per node: update stamp (high half), link directions (low)
-  std::uint32_t generation_ = 0;
+  /// Per lattice link (node * 19 + direction): how many particles' link lists hold it
+  /// (list_candidates); empty with fewer than two particles.
+  std::vector<std::uint8_t> listed_;
+  /// Per node, bit d: lattice link (node, d) is held by two lists or more (twice_), by one or more
+  /// (once_, only without the near-contact model): what shared_candidate reads, 4 bytes a node.
+  std::vector<std::uint32_t> twice_, once_;
   bool initialised_ = false;
   bool any_solid_ = false;
   bool allow_close_ = false;
