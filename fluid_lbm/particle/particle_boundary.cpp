@@ -334,7 +334,7 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   const std::vector<std::int64_t>& far_node = st.tracker.far();
   st.cuts.clear();
   st.links.clear();
-  st.unlisted.clear();
+  st.judge_all.clear();
   // The crossing points (for load()) are found from these when asked.
   st.xyz.assign(s.xyz.begin(), s.xyz.end());
   st.triangles.assign(s.triangles.begin(), s.triangles.end());
@@ -464,9 +464,8 @@ void ParticleBoundary::flag_rebuilt() {
   for (std::ptrdiff_t p = 0; p < n; ++p) {
     State& st = state_[std::size_t(p)];
     if (st.flag_inline) continue;
-    for (std::size_t k = 0; k < st.cuts.size(); ++k)
-      if (shared_candidate(st.cuts[k]))
-        st.flagged.push_back({st.cuts[k].node, k, st.cuts[k].dir, st.cuts[k].q});
+    for (const LinkCut& cut : st.cuts)
+      if (shared_candidate(cut)) st.judge_all.push_back(cut.node);
   }
 }
 
@@ -523,7 +522,7 @@ void ParticleBoundary::add_unmatched_links(std::size_t p, const SurfaceState& s,
         }
       }
       add_link(st, s, LinkCut{r, i, best, 0.5, 1.0 / 3.0, 1.0 / 3.0});
-      st.unlisted.push_back(r);
+      st.judge_all.push_back(r);
       ++st.u.unmatched;
     }
 }
@@ -665,11 +664,12 @@ std::int64_t ParticleBoundary::settle_close_links(
     if (!near[p].empty()) involved.push_back(p);
   // Links of two particles can meet only where both surfaces' link lists (LinkTracker) hold the
   // same (node, direction): listed_ counts, per lattice link, the lists that hold it
-  // (list_candidates, updated when a list is rebuilt, about once in 25 steps), and each link
-  // whose lattice link two lists hold was flagged as it was made (add_link, flag_rebuilt:
-  // shared_candidate). Both links of a pair that meets are flagged, so judging the flagged links
-  // node by node compares every pair of links that can meet, for any thread count; a link no
-  // list holds (a solid's link the cast missed) is judged with every link at its node.
+  // (list_candidates, updated when a list is rebuilt, about once in 25 steps), and a link whose
+  // lattice link two lists hold was flagged as it was made (add_link: shared_candidate). Both
+  // links of a pair that meets are flagged when neither list was rebuilt in this update, so
+  // judging the flagged links node by node compares every pair of links that can meet, for any
+  // thread count; at the nodes of judge_all (a rebuilt list's flags, flag_rebuilt, and a solid's
+  // links no list holds) every link is judged.
   struct At {
     std::int64_t node;
     std::size_t particle, index;
@@ -680,7 +680,10 @@ std::int64_t ParticleBoundary::settle_close_links(
   for (std::size_t p : involved) {
     const State& st = state_[p];
     for (const Flag& f : st.flagged) all.push_back({f.node, p, f.index, f.dir, f.q});
-    for (std::int64_t r : st.unlisted) {
+    std::vector<std::int64_t> nodes = st.judge_all;
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    for (std::int64_t r : nodes) {
       const auto gather = [&](std::size_t o) {
         const std::vector<LinkCut>& cuts = state_[o].cuts;
         auto it =

@@ -227,7 +227,10 @@ class ParticleBoundary {
     std::int64_t listed_at = 0;
     std::vector<std::uint32_t> unlisted_keys;  ///< list_candidates: the list just replaced
     bool relisted = false;                     ///< list_candidates: its list was counted anew
-    std::vector<std::int64_t> unlisted;        ///< nodes of this update's links no list holds
+    /// Nodes whose every link (of any particle) is judged: those of links no list holds (a solid's
+    /// links the cast missed), and those a rebuilt list flags (flag_rebuilt), whose partner's
+    /// link may have been made before the list was counted.
+    std::vector<std::int64_t> judge_all;
     /// Nodes of this update's links that another particle's list may hold too (shared_candidate),
     /// flagged as the links are made (flag_inline: its list was not rebuilt in this update) or
     /// after list_candidates (flag_rebuilt).
@@ -239,7 +242,8 @@ class ParticleBoundary {
   /// listed_ counts the particle's own list too, so this flags a superset.
   bool shared_candidate(const LinkCut& cut) const;
   /// Flags (shared_candidate) the links of the particles whose lists this update rebuilt, once
-  /// list_candidates has counted them.
+  /// list_candidates has counted them: their nodes are judged with every link there (judge_all),
+  /// since a link of another particle made before the new list was counted may not be flagged.
   void flag_rebuilt();
   /// Counts in listed_ the lists rebuilt since the last call (the old list's links out, the new
   /// one's in); particles in parallel.

@@ -422,7 +422,9 @@ TEST(GeodesicSphere, ClosedOutwardAndCountedRight) {
 namespace {
 
 /// Eight membrane spheres on a 2 x 2 x 2 grid, neighbours' surfaces 0.35 apart (well inside a
-/// link), wobbling so that links change between updates, with the near-contact model's rule on:
+/// link), wobbling so that links change between updates (at speeds that differ between the
+/// spheres, so that their link lists are rebuilt at different updates), with the near-contact
+/// model's rule on:
 /// a link two surfaces cut goes to the nearer crossing.
 struct CloseMembranes {
   std::vector<TriangleMesh> meshes;
@@ -432,7 +434,8 @@ struct CloseMembranes {
     for (std::size_t p = 0; p < meshes.size(); ++p) {
       x[p] = meshes[p].xyz;
       for (std::size_t k = 0; k < x[p].size(); ++k)
-        x[p][k] += 0.03 * n * std::sin(double(7 * p + 3 * k) + 0.2 * n) * (k % 3 == 1 ? 1.0 : 0.5);
+        x[p][k] += 0.03 * n * (0.5 + 0.15 * double(p)) * std::sin(double(7 * p + 3 * k) + 0.2 * n) *
+                   (k % 3 == 1 ? 1.0 : 0.5);
     }
     return x;
   }
@@ -449,7 +452,9 @@ struct CloseMembranes {
 };
 
 struct BoundaryRun {
-  std::vector<std::vector<LinkCut>> cuts;
+  std::vector<std::vector<LinkCut>> cuts;  ///< per particle, at the last update
+  std::vector<std::vector<std::vector<LinkCut>>> history;  ///< per update, per particle
+  std::vector<std::int64_t> searches;                      ///< per update: lists rebuilt
   std::vector<std::vector<double>> ub;
   std::int64_t shared = 0;
 };
@@ -469,7 +474,14 @@ BoundaryRun run_close_membranes(int threads, int updates) {
     std::vector<SurfaceState> s;
     for (std::size_t p = 0; p < 8; ++p)
       s.push_back({x[p], scene.vel[p], scene.meshes[p].triangles});
-    out.shared += boundary.update(*solver, s).shared;
+    const BoundaryUpdate u = boundary.update(*solver, s);
+    out.shared += u.shared;
+    out.searches.push_back(u.searches);
+    out.history.emplace_back();
+    for (std::size_t p = 0; p < 8; ++p) {
+      const auto c = boundary.cuts(p);
+      out.history.back().emplace_back(c.begin(), c.end());
+    }
     solver->advance(1);
   }
   for (std::size_t p = 0; p < 8; ++p) {
@@ -483,8 +495,8 @@ BoundaryRun run_close_membranes(int threads, int updates) {
 }  // namespace
 
 TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNearerCrossingWins) {
-  // Particles are updated in parallel and their links of one node compared through an atomic
-  // mask whose order depends on the threads: the links must not. And the rule itself, against an
+  // Particles are updated in parallel, each flagging the links another surface's list may hold
+  // too, in an order that depends on the threads: the links must not. And the rule itself, against an
   // independent reference: every (node, direction) some surface cuts is kept by exactly one
   // surface, the one whose crossing is nearest the node (find_cut_links per surface, merged here).
   const BoundaryRun one = run_close_membranes(1, 12), two = run_close_membranes(2, 12);
@@ -498,26 +510,34 @@ TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNea
       EXPECT_EQ(one.cuts[p][k].q, two.cuts[p][k].q);
     }
   }
-  // Reference at the last update (n = 11), in the link finder's frame (node i at i).
+  // Reference at every update, in the link finder's frame (node i at i). The links two surfaces
+  // may share are found through the surfaces' link lists (LinkTracker), which are rebuilt at
+  // different updates for different surfaces: the rule must hold whichever were rebuilt.
   const CloseMembranes scene;
-  const auto x = scene.at(11);
   const LatticeExtent L{20, 20, 20, {true, true, true}};
-  std::map<std::pair<std::int64_t, int>, std::pair<double, std::size_t>> nearest;
-  for (std::size_t p = 0; p < 8; ++p) {
-    std::vector<double> shifted = x[p];
-    for (double& v : shifted) v -= 0.5;
-    for (const LinkCut& c : find_cut_links(L, {shifted, scene.meshes[p].triangles})) {
-      auto [it, fresh] = nearest.try_emplace({c.node, c.dir}, c.q, p);
-      if (!fresh && c.q < it->second.first) it->second = {c.q, p};
+  bool staggered = false;
+  for (std::size_t n = 1; n < one.searches.size(); ++n)
+    staggered = staggered || (one.searches[n] > 0 && one.searches[n] < 8);
+  EXPECT_TRUE(staggered) << "the scene must rebuild some lists but not all in one update";
+  for (int n = 0; n < 12; ++n) {
+    const auto x = scene.at(n);
+    std::map<std::pair<std::int64_t, int>, std::pair<double, std::size_t>> nearest;
+    for (std::size_t p = 0; p < 8; ++p) {
+      std::vector<double> shifted = x[p];
+      for (double& v : shifted) v -= 0.5;
+      for (const LinkCut& c : find_cut_links(L, {shifted, scene.meshes[p].triangles})) {
+        auto [it, fresh] = nearest.try_emplace({c.node, c.dir}, c.q, p);
+        if (!fresh && c.q < it->second.first) it->second = {c.q, p};
+      }
     }
+    std::size_t kept = 0;
+    for (std::size_t p = 0; p < 8; ++p)
+      for (const LinkCut& c : one.history[std::size_t(n)][p]) {
+        const auto it = nearest.find({c.node, c.dir});
+        if (it == nearest.end()) continue;  // a reverse added for a membrane (q' = 1 - q)
+        EXPECT_EQ(it->second.second, p) << "update " << n << " node " << c.node << " dir " << c.dir;
+        ++kept;
+      }
+    EXPECT_EQ(kept, nearest.size()) << "update " << n << ": every cut (node, direction) kept by one surface";
   }
-  std::size_t kept = 0;
-  for (std::size_t p = 0; p < 8; ++p)
-    for (const LinkCut& c : one.cuts[p]) {
-      const auto it = nearest.find({c.node, c.dir});
-      if (it == nearest.end()) continue;  // a reverse added for a membrane (q' = 1 - q)
-      EXPECT_EQ(it->second.second, p) << "node " << c.node << " dir " << c.dir;
-      ++kept;
-    }
-  EXPECT_EQ(kept, nearest.size()) << "every cut (node, direction) kept by one surface";
 }
