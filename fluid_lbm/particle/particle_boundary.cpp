@@ -778,8 +778,14 @@ void ParticleBoundary::stop_too_close(std::size_t p, std::size_t q, std::int64_t
 void ParticleBoundary::refuse_shared_nodes(std::size_t p, std::size_t q,
                                            const std::vector<std::int64_t>& a,
                                            const std::vector<std::int64_t>& b, long step) const {
+  if (a.empty() || b.empty() || a.back() < b.front() || b.back() < a.front()) return;
+  // Only the stretch of each sorted list within the other's range can meet (nodes are numbered x
+  // fastest, so surfaces apart in z share little of it).
+  const std::int64_t lo = std::max(a.front(), b.front()), hi = std::min(a.back(), b.back());
+  const auto a0 = std::lower_bound(a.begin(), a.end(), lo), a1 = std::upper_bound(a0, a.end(), hi);
+  const auto b0 = std::lower_bound(b.begin(), b.end(), lo), b1 = std::upper_bound(b0, b.end(), hi);
   std::vector<std::int64_t> both;
-  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(both));
+  std::set_intersection(a0, a1, b0, b1, std::back_inserter(both));
   if (both.empty()) return;
   const auto x = coords(lattice_, both.front());
   throw coupling::NumericalInstability(
