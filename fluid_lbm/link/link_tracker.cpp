@@ -241,7 +241,7 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
     if (c.forward >= 0) links_[std::size_t(c.forward)].reverse = c.reverse;
     if (c.reverse >= 0) links_[std::size_t(c.reverse)].reverse = c.forward;
   }
-  best_.assign(links_.size(), Best{2.0, 0.0, 0.0, 0});
+  best_.resize(links_.size());
   out_index_.resize(links_.size());
 }
 
@@ -249,8 +249,7 @@ const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const Surf
                                               LinkSide side) {
   if (!still_valid(L, s)) rebuild(L, s);
   ++steps_;
-  // best_ holds q = 2 (no crossing) everywhere here: rebuild() sets it, and the pass that reads
-  // this step's crossings below sets it back.
+  for (Best& b : best_) b.q = 2.0;
   // Keeps the nearest crossing, and on a tie the lowest triangle, as find_cut_links's sort.
   const auto keep = [](Best& b, double q, double b1, double b2, std::int32_t triangle) {
     if (q < b.q || (q == b.q && triangle < b.triangle)) b = {q, b1, b2, triangle};
@@ -282,7 +281,7 @@ const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const Surf
   out_.clear();
   out_link_.clear();
   for (std::size_t k = 0; k < links_.size(); ++k) {
-    Best& b = best_[k];
+    const Best& b = best_[k];
     if (b.q > 1.0) {
       out_index_[k] = -1;
       continue;
@@ -290,7 +289,6 @@ const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const Surf
     out_index_[k] = std::int32_t(out_.size());
     out_.push_back({links_[k].node, links_[k].dir, b.triangle, b.q, b.b1, b.b2});
     out_link_.push_back(std::int32_t(k));
-    b.q = 2.0;  // for the next step
   }
   reverse_.resize(out_.size());
   far_.resize(out_.size());

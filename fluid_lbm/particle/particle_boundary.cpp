@@ -217,9 +217,11 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // surfaces must stay a lattice spacing apart along every lattice line through a fluid node
   // between them. With the model, a link that grazes one surface on its way into another (gaps of
   // a fraction of a spacing) bounces back from the surface it meets first.
+  lap(seconds_.find);
+  // (The shared links' bookkeeping is the settle stage's: the inline flags, in find_links, are
+  // timed with the links they flag.)
   list_candidates();
   flag_rebuilt();
-  lap(seconds_.find);
   u.shared = settle_close_links(close, solver.time());
   lap(seconds_.settle);
 

@@ -452,7 +452,7 @@ struct CloseMembranes {
 };
 
 struct BoundaryRun {
-  std::vector<std::vector<LinkCut>> cuts;  ///< per particle, at the last update
+  std::vector<std::vector<LinkCut>> cuts;                  ///< per particle, at the last update
   std::vector<std::vector<std::vector<LinkCut>>> history;  ///< per update, per particle
   std::vector<std::int64_t> searches;                      ///< per update: lists rebuilt
   std::vector<std::vector<double>> ub;
@@ -496,8 +496,8 @@ BoundaryRun run_close_membranes(int threads, int updates) {
 
 TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNearerCrossingWins) {
   // Particles are updated in parallel, each flagging the links another surface's list may hold
-  // too, in an order that depends on the threads: the links must not. And the rule itself, against an
-  // independent reference: every (node, direction) some surface cuts is kept by exactly one
+  // too, in an order that depends on the threads: the links must not. And the rule itself, against
+  // an independent reference: every (node, direction) some surface cuts is kept by exactly one
   // surface, the one whose crossing is nearest the node (find_cut_links per surface, merged here).
   const BoundaryRun one = run_close_membranes(1, 12), two = run_close_membranes(2, 12);
   EXPECT_GT(one.shared, 0) << "the scene must have links two surfaces cut";
@@ -538,6 +538,7 @@ TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNea
         EXPECT_EQ(it->second.second, p) << "update " << n << " node " << c.node << " dir " << c.dir;
         ++kept;
       }
-    EXPECT_EQ(kept, nearest.size()) << "update " << n << ": every cut (node, direction) kept by one surface";
+    EXPECT_EQ(kept, nearest.size())
+        << "update " << n << ": every cut (node, direction) kept by one surface";
   }
 }
