@@ -231,15 +231,15 @@ class ParticleBoundary {
     /// links the cast missed), and those a rebuilt list flags (flag_rebuilt), whose partner's
     /// link may have been made before the list was counted.
     std::vector<std::int64_t> judge_all;
-    /// Nodes of this update's links that another particle's list may hold too (shared_candidate),
-    /// flagged as the links are made (flag_inline: its list was not rebuilt in this update) or
-    /// after list_candidates (flag_rebuilt).
+    /// This update's links whose lattice link another particle's list may hold too
+    /// (shared_candidate), flagged as they are made when its list was not rebuilt in this update
+    /// (flag_inline); otherwise flag_rebuilt puts their nodes in judge_all.
     std::vector<Flag> flagged;
     bool flag_inline = false;
   };
-  /// Whether another particle's link list may hold this link's lattice link (listed_ holds it
-  /// twice), or without the near-contact model the opposite one (a link-wise gap to judge).
-  /// listed_ counts the particle's own list too, so this flags a superset.
+  /// Whether another particle's link list may hold this link's lattice link (two lists hold it:
+  /// twice_), or, without the near-contact model, the opposite one (a link-wise gap to judge:
+  /// once_). The counts include the particle's own list, so this flags a superset.
   bool shared_candidate(const LinkCut& cut) const;
   /// Flags (shared_candidate) the links of the particles whose lists this update rebuilt, once
   /// list_candidates has counted them: their nodes are judged with every link there (judge_all),
@@ -273,8 +273,8 @@ class ParticleBoundary {
                                    long step, const std::string& what) const;
   void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
   void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
-  /// Appends a link with u_b interpolated at its crossing, sums its moving-wall mass rate and
-  /// flags it where another list may hold it.
+  /// Appends a link with u_b interpolated at its crossing, flagged (flag_inline) where another
+  /// particle's list may hold it.
   void add_link(State& st, const SurfaceState& s, const LinkCut& cut) const;
   /// The link leaves the box through a Lees-Edwards face (from the top layer up, the bottom down).
   bool through_shear_face(const MovingLink& l) const;
@@ -291,7 +291,8 @@ class ParticleBoundary {
   /// interpolation next to a surface, FluidSolver::set_membrane_inside); else empty.
   std::vector<std::uint8_t> inside_;
   /// Per lattice link (node * 19 + direction): how many particles' link lists hold it
-  /// (list_candidates); empty with fewer than two particles.
+  /// (list_candidates; 19 bytes a node, touched only where a list is rebuilt); empty with fewer
+  /// than two particles.
   std::vector<std::uint8_t> listed_;
   /// Per node, bit d: lattice link (node, d) is held by two lists or more (twice_), by one or more
   /// (once_, only without the near-contact model): what shared_candidate reads, 4 bytes a node.
