@@ -542,3 +542,54 @@ TEST(ParticleBoundary, CloseMembranesGiveTheSameLinksOnOneAndTwoThreadsAndTheNea
         << "update " << n << ": every cut (node, direction) kept by one surface";
   }
 }
+
+TEST(ParticleBoundary, ALinkTwoSurfacesCutGoesToTheNearerCrossingWhenOnlyOneListWasRebuilt) {
+  // Links two surfaces may share are found from the surfaces' link lists (LinkTracker), counted
+  // when a list is rebuilt. Here one sphere stands still (its list is never rebuilt) while the
+  // other jumps from 1.5 to 0.3 lattice units away in one update: its new list holds links its old
+  // one did not, so the still sphere's links there were made before the new list was counted.
+  // The nearer-crossing rule must hold all the same (each (node, direction) kept by one surface,
+  // the nearer), as find_cut_links per surface says.
+  const double r = 3.8;
+  const std::array<double, 3> c0{6.3, 10.2, 10.35};
+  const TriangleMesh still = icosphere(3, r, c0);
+  const TriangleMesh moving0 = icosphere(3, r, {c0[0] + 2 * r + 1.5, c0[1] + 0.1, c0[2] - 0.2});
+  const LatticeExtent L{20, 20, 20, {true, true, true}};
+  auto solver = FluidSolver::create(periodic_box(20, 0.8), Precision::Double);
+  solver->initialize([](int, int, int) { return NodeState{}; });
+  ParticleBoundary boundary(periodic_box(20, 0.8),
+                            std::vector<ParticleSpec>(2, {ParticleKind::Membrane, 0.0}));
+  boundary.allow_close_surfaces(true);
+  const std::vector<double> zero(still.xyz.size(), 0.0);
+  std::int64_t shared = 0;
+  for (int n = 0; n < 3; ++n) {
+    std::vector<double> moved = moving0.xyz;
+    const double jump = n == 0 ? 0.0 : 1.2 + 0.01 * (n - 1);
+    for (std::size_t k = 0; k < moved.size(); k += 3) moved[k] -= jump;
+    const BoundaryUpdate u = boundary.update(
+        *solver, {{still.xyz, zero, still.triangles}, {moved, zero, moving0.triangles}});
+    if (n == 1) EXPECT_EQ(u.searches, 1) << "only the moving sphere's list is rebuilt";
+    shared += u.shared;
+    std::map<std::pair<std::int64_t, int>, std::pair<double, std::size_t>> nearest;
+    const std::vector<double>* xs[2] = {&still.xyz, &moved};
+    for (std::size_t p = 0; p < 2; ++p) {
+      std::vector<double> shifted = *xs[p];
+      for (double& v : shifted) v -= 0.5;
+      for (const LinkCut& cut : find_cut_links(L, {shifted, still.triangles})) {
+        auto [it, fresh] = nearest.try_emplace({cut.node, cut.dir}, cut.q, p);
+        if (!fresh && cut.q < it->second.first) it->second = {cut.q, p};
+      }
+    }
+    std::size_t kept = 0;
+    for (std::size_t p = 0; p < 2; ++p)
+      for (const LinkCut& cut : boundary.cuts(p)) {
+        const auto it = nearest.find({cut.node, cut.dir});
+        if (it == nearest.end()) continue;  // a reverse added for a membrane (q' = 1 - q)
+        EXPECT_EQ(it->second.second, p) << "update " << n << " node " << cut.node;
+        ++kept;
+      }
+    EXPECT_EQ(kept, nearest.size()) << "update " << n << ": every (node, direction) kept once";
+    solver->advance(1);
+  }
+  EXPECT_GT(shared, 0) << "the jump must bring the surfaces within a link";
+}
