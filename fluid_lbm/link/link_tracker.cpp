@@ -245,9 +245,15 @@ void LinkTracker::rebuild(const LatticeExtent& L, const SurfaceView& s) {
   out_index_.resize(links_.size());
 }
 
+bool LinkTracker::refresh(const LatticeExtent& L, const SurfaceView& s) {
+  if (still_valid(L, s)) return false;
+  rebuild(L, s);
+  return true;
+}
+
 const std::vector<LinkCut>& LinkTracker::find(const LatticeExtent& L, const SurfaceView& s,
                                               LinkSide side) {
-  if (!still_valid(L, s)) rebuild(L, s);
+  refresh(L, s);
   ++steps_;
   for (Best& b : best_) b.q = 2.0;
   // Keeps the nearest crossing, and on a tie the lowest triangle, as find_cut_links's sort.

@@ -50,6 +50,9 @@ class LinkTracker {
   const std::vector<std::int64_t>& far() const { return far_; }
 
   std::int64_t rebuilds() const { return rebuilds_; }
+  /// Rebuilds the list now if find() on this surface would (a node moved the skin, or a new mesh
+  /// or lattice), so that candidate_links() is the list find() will test; true if it did.
+  bool refresh(const LatticeExtent& lattice, const SurfaceView& surface);
 
   /// A (node, direction) some listed segment may cut, sorted by (node, direction); its reverse
   /// link (the other end of the same segment, an index in this list, -1 when not in the box) and
@@ -59,7 +62,8 @@ class LinkTracker {
     std::int32_t dir, reverse;
   };
   /// Every link the current list can report (a superset of each find() until the next rebuild,
-  /// which rebuilds() counts): a link another surface's list lacks cannot be cut by both.
+  /// which rebuilds() counts; refresh() first gives the list of the next find()): a link another
+  /// surface's list lacks cannot be cut by both.
   const std::vector<Link>& candidate_links() const { return links_; }
 
  private:

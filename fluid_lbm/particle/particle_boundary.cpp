@@ -205,7 +205,20 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
 
   lap(seconds_.refill);
 
-  // 4. The links of every surface, u_b interpolated at each crossing.
+  // 4. The links of every surface, u_b interpolated at each crossing. First each surface's link
+  //    list (LinkTracker), rebuilt where the surface has moved a skin, and the lists counted per
+  //    lattice link (list_candidates), so that each link can be flagged as it is made where
+  //    another surface's list holds its lattice link too (settle_close_links).
+#pragma omp parallel for schedule(dynamic) if (parallel)
+  for (std::ptrdiff_t p = 0; p < n_particles; ++p) {
+    State& st = state_[std::size_t(p)];
+    st.u.searches =
+        st.tracker.refresh(lattice_, SurfaceView{st.shifted, seen[std::size_t(p)].triangles}) ? 1
+                                                                                              : 0;
+  }
+  lap(seconds_.find);
+  list_candidates();  // the shared links' bookkeeping: the settle stage's
+  lap(seconds_.settle);
 #pragma omp parallel for schedule(dynamic) if (parallel)
   for (std::ptrdiff_t p = 0; p < n_particles; ++p) find_links(std::size_t(p), seen[std::size_t(p)]);
   for (const State& st : state_) {
@@ -218,10 +231,6 @@ BoundaryUpdate ParticleBoundary::update(FluidSolver& solver,
   // between them. With the model, a link that grazes one surface on its way into another (gaps of
   // a fraction of a spacing) bounces back from the surface it meets first.
   lap(seconds_.find);
-  // (The shared links' bookkeeping is the settle stage's: the inline flags, in find_links, are
-  // timed with the links they flag.)
-  list_candidates();
-  flag_rebuilt();
   u.shared = settle_close_links(close, solver.time());
   lap(seconds_.settle);
 
@@ -323,14 +332,9 @@ void ParticleBoundary::find_links(std::size_t p, const SurfaceState& s) {
   // outward-oriented mesh (positive enclosed volume) cross triangles from the front.
   LinkSide side = LinkSide::Both;
   if (solid) side = signed_volume(s) >= 0.0 ? LinkSide::Entering : LinkSide::Leaving;
-  const std::int64_t searches = st.tracker.rebuilds();
+  // The list was refreshed and counted in update(): find() tests it as it is.
   const std::vector<LinkCut>& found =
       st.tracker.find(lattice_, SurfaceView{st.shifted, s.triangles}, side);
-  st.u.searches = st.tracker.rebuilds() - searches;
-  // Links two particles share are flagged as they are made (settle_close_links), from listed_,
-  // which holds every list but those rebuilt in this update; a particle whose list was rebuilt
-  // is flagged after list_candidates has counted it (flag_rebuilt).
-  st.flag_inline = st.u.searches == 0 && !listed_.empty();
   st.flagged.clear();
   const std::vector<std::int32_t>& reverse = st.tracker.reverse();
   const std::vector<std::int64_t>& far_node = st.tracker.far();
@@ -449,7 +453,7 @@ void ParticleBoundary::add_link(State& st, const SurfaceState& s, const LinkCut&
     for (int a = 0; a < 3; ++a) l.ub[a] += b[v] * s.velocity[3 * std::size_t(t[v]) + a];
   st.cuts.push_back(cut);
   st.links.push_back(l);
-  if (st.flag_inline && shared_candidate(cut))
+  if (!twice_.empty() && shared_candidate(cut))
     st.flagged.push_back({cut.node, st.cuts.size() - 1, cut.dir, cut.q});
 }
 
@@ -457,18 +461,6 @@ bool ParticleBoundary::shared_candidate(const LinkCut& cut) const {
   const std::size_t node = std::size_t(cut.node);
   return (twice_[node] >> cut.dir & 1u) != 0 ||
          (!once_.empty() && (once_[node] >> opposite(cut.dir) & 1u) != 0);
-}
-
-void ParticleBoundary::flag_rebuilt() {
-  const std::ptrdiff_t n = std::ptrdiff_t(state_.size());
-  if (n < 2) return;
-#pragma omp parallel for schedule(dynamic)
-  for (std::ptrdiff_t p = 0; p < n; ++p) {
-    State& st = state_[std::size_t(p)];
-    if (st.flag_inline) continue;
-    for (const LinkCut& cut : st.cuts)
-      if (shared_candidate(cut)) st.judge_all.push_back(cut.node);
-  }
 }
 
 std::array<double, 3> ParticleBoundary::crossing_point(const State& st, const LinkCut& cut) {
@@ -600,11 +592,7 @@ void ParticleBoundary::list_candidates() {
   if (listed_.empty()) {
     listed_.assign(mask_.size() * std::size_t(Q), 0);
     twice_.assign(mask_.size(), 0);
-  }
-  if (!allow_close_ && once_.empty()) {  // the link-wise gap is judged from here on
-    once_.assign(mask_.size(), 0);
-    for (std::size_t key = 0; key < listed_.size(); ++key)
-      if (listed_[key] >= 1) once_[key / Q] |= 1u << (key % Q);
+    if (!allow_close_) once_.assign(mask_.size(), 0);  // the link-wise gap is judged
   }
   // The counts first, then the bits of the lattice links whose counts changed (once every
   // rebuilt list is counted).
@@ -617,7 +605,7 @@ void ParticleBoundary::list_candidates() {
     // the counts stay small (one byte).
     for (std::uint32_t key : st.listed)
       std::atomic_ref<std::uint8_t>(listed_[key]).fetch_sub(1, std::memory_order_relaxed);
-    std::swap(st.listed, st.unlisted_keys);
+    std::swap(st.listed, st.replaced);
     st.listed.clear();
     for (const LinkTracker::Link& l : st.tracker.candidate_links()) {
       const std::uint32_t key = std::uint32_t(l.node * Q + l.dir);
@@ -646,9 +634,9 @@ void ParticleBoundary::list_candidates() {
   for (std::ptrdiff_t p = 0; p < n; ++p) {
     State& st = state_[std::size_t(p)];
     if (!st.relisted) continue;
-    for (std::uint32_t key : st.unlisted_keys) set_bits(key);
+    for (std::uint32_t key : st.replaced) set_bits(key);
     for (std::uint32_t key : st.listed) set_bits(key);
-    st.unlisted_keys.clear();
+    st.replaced.clear();
   }
 }
 
@@ -666,12 +654,11 @@ std::int64_t ParticleBoundary::settle_close_links(
     if (!near[p].empty()) involved.push_back(p);
   // Links of two particles can meet only where both surfaces' link lists (LinkTracker) hold the
   // same (node, direction): listed_ counts, per lattice link, the lists that hold it
-  // (list_candidates, updated when a list is rebuilt, about once in 25 steps), and a link whose
-  // lattice link two lists hold was flagged as it was made (add_link: shared_candidate). Both
-  // links of a pair that meets are flagged when neither list was rebuilt in this update, so
-  // judging the flagged links node by node compares every pair of links that can meet, for any
-  // thread count; at the nodes of judge_all (a rebuilt list's flags, flag_rebuilt, and a solid's
-  // links no list holds) every link is judged.
+  // (list_candidates, before the links are made), and a link whose lattice link two lists hold
+  // was flagged as it was made (add_link: shared_candidate). Both links of a pair that meets are
+  // flagged, so judging the flagged links node by node compares every pair of links that can
+  // meet, for any thread count; at the nodes of judge_all (a solid's links no list holds) every
+  // link is judged.
   struct At {
     std::int64_t node;
     std::size_t particle, index;

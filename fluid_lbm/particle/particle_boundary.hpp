@@ -44,6 +44,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -152,8 +153,13 @@ class ParticleBoundary {
 
   /// With a near-contact model ([contact] enabled, paper 2.5) two surfaces may come closer than a
   /// lattice spacing: the "particles too close" stop is then off (a shared link and shared
-  /// enclosed nodes still stop the run: those are overlaps).
-  void allow_close_surfaces(bool allow) { allow_close_ = allow; }
+  /// enclosed nodes still stop the run: those are overlaps). Before the first update (the
+  /// shared-link tables it sets up depend on it).
+  void allow_close_surfaces(bool allow) {
+    if (initialised_ && allow != allow_close_)
+      throw std::logic_error("particle boundary: allow_close_surfaces after the first update");
+    allow_close_ = allow;
+  }
 
   std::size_t particle_count() const { return specs_.size(); }
   /// Nodes not fluid (inside a solid particle), one byte per node, x fastest.
@@ -225,26 +231,19 @@ class ParticleBoundary {
     /// and the tracker's rebuild count then.
     std::vector<std::uint32_t> listed;
     std::int64_t listed_at = 0;
-    std::vector<std::uint32_t> unlisted_keys;  ///< list_candidates: the list just replaced
-    bool relisted = false;                     ///< list_candidates: its list was counted anew
+    std::vector<std::uint32_t> replaced;  ///< list_candidates: the list just replaced
+    bool relisted = false;                ///< list_candidates: its list was counted anew
     /// Nodes whose every link (of any particle) is judged: those of links no list holds (a solid's
-    /// links the cast missed), and those a rebuilt list flags (flag_rebuilt), whose partner's
-    /// link may have been made before the list was counted.
+    /// links the cast missed).
     std::vector<std::int64_t> judge_all;
     /// This update's links whose lattice link another particle's list may hold too
-    /// (shared_candidate), flagged as they are made when its list was not rebuilt in this update
-    /// (flag_inline); otherwise flag_rebuilt puts their nodes in judge_all.
+    /// (shared_candidate), flagged as they are made.
     std::vector<Flag> flagged;
-    bool flag_inline = false;
   };
   /// Whether another particle's link list may hold this link's lattice link (two lists hold it:
   /// twice_), or, without the near-contact model, the opposite one (a link-wise gap to judge:
   /// once_). The counts include the particle's own list, so this flags a superset.
   bool shared_candidate(const LinkCut& cut) const;
-  /// Flags (shared_candidate) the links of the particles whose lists this update rebuilt, once
-  /// list_candidates has counted them: their nodes are judged with every link there (judge_all),
-  /// since a link of another particle made before the new list was counted may not be flagged.
-  void flag_rebuilt();
   /// Counts in listed_ the lists rebuilt since the last call (the old list's links out, the new
   /// one's in); particles in parallel.
   void list_candidates();
@@ -273,8 +272,8 @@ class ParticleBoundary {
                                    long step, const std::string& what) const;
   void update_interior_tau(FluidSolver& solver, std::size_t p, bool first);
   void refill(FluidSolver& solver, std::size_t p, const SurfaceState& s, BoundaryUpdate& u);
-  /// Appends a link with u_b interpolated at its crossing, flagged (flag_inline) where another
-  /// particle's list may hold it.
+  /// Appends a link with u_b interpolated at its crossing, flagged where another particle's list
+  /// may hold it.
   void add_link(State& st, const SurfaceState& s, const LinkCut& cut) const;
   /// The link leaves the box through a Lees-Edwards face (from the top layer up, the bottom down).
   bool through_shear_face(const MovingLink& l) const;

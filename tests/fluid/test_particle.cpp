@@ -568,7 +568,9 @@ TEST(ParticleBoundary, ALinkTwoSurfacesCutGoesToTheNearerCrossingWhenOnlyOneList
     for (std::size_t k = 0; k < moved.size(); k += 3) moved[k] -= jump;
     const BoundaryUpdate u = boundary.update(
         *solver, {{still.xyz, zero, still.triangles}, {moved, zero, moving0.triangles}});
-    if (n == 1) EXPECT_EQ(u.searches, 1) << "only the moving sphere's list is rebuilt";
+    if (n == 1) {
+      EXPECT_EQ(u.searches, 1) << "only the moving sphere's list is rebuilt";
+    }
     shared += u.shared;
     std::map<std::pair<std::int64_t, int>, std::pair<double, std::size_t>> nearest;
     const std::vector<double>* xs[2] = {&still.xyz, &moved};
