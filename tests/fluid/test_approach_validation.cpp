@@ -5,42 +5,34 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
 
-#include <sys/wait.h>
 #include <nlohmann/json.hpp>
 
-namespace fs = std::filesystem;
+#include "fluid_executable.hpp"
 
 namespace {
-const fs::path kBin = fs::path(LBFEA_BINARY_DIR) / "bin" / "lbfea-fluid";
-const fs::path kCases = fs::path(LBFEA_SOURCE_DIR) / "cases";
+using lbfea::fluid::test::kCases;
 
 /// One run with the pair shifted by `along` on the line of centres and (dy, dz) across it; the
 /// summary's rows (gap, fluid, near contact, total, reference, Cox, error, samples).
 nlohmann::json approach_rows(double along, double dy, double dz) {
-  const fs::path out =
-      fs::temp_directory_path() / ("lbfea_approach_" + std::to_string(::getpid())) /
-      ("x" + std::to_string(along) + "_" + std::to_string(dy) + "_" + std::to_string(dz));
-  fs::remove_all(out);
-  char centres[256];
+  char name[96], centres[256];
+  std::snprintf(name, sizeof name, "approach_%.3f_%.2f_%.2f", along, dy, dz);
+  const auto out = lbfea::fluid::test::fresh_dir(name);
   std::snprintf(centres, sizeof centres,
                 " --set 'fluid.particle[0].centre=[%.4f,%.4f,%.4f]'"
                 " --set 'fluid.particle[1].centre=[%.4f,%.4f,%.4f]'",
                 31.5 + along, 35.0 + dy, 35.0 + dz, 68.5 + along, 35.0 + dy, 35.0 + dz);
-  const std::string cmd = kBin.string() + " " + (kCases / "approaching_spheres.toml").string() +
-                          centres + " --out " + out.string() + " --quiet > /dev/null 2>&1";
-  const int st = std::system(cmd.c_str());
-  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << cmd;
-  std::ifstream in(out / "summary.json");
-  const auto s = nlohmann::json::parse(in);
-  fs::remove_all(out);
-  return s["metrics"]["approach"];
+  const std::string args =
+      (kCases / "approaching_spheres.toml").string() + centres + " --out " + out.string();
+  EXPECT_EQ(lbfea::fluid::test::run_fluid(args), 0) << args;
+  const auto rows = lbfea::fluid::test::summary(out)["metrics"]["approach"];
+  std::filesystem::remove_all(out);
+  return rows;
 }
 }  // namespace
 

@@ -14,27 +14,16 @@
 #include <nlohmann/json.hpp>
 
 #include "../common/xdmf_structure.hpp"
+#include "fluid_executable.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-const fs::path kBin = fs::path(LBFEA_BINARY_DIR) / "bin" / "lbfea-fluid";
-const fs::path kCases = fs::path(LBFEA_SOURCE_DIR) / "cases";
-
-fs::path fresh_dir(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("lbfea_fluid_it_" + std::to_string(::getpid())) / name;
-  fs::remove_all(d);
-  return d;
-}
+using lbfea::fluid::test::fresh_dir;
+using lbfea::fluid::test::kCases;
+using lbfea::fluid::test::summary;
 int run(const std::string& args) {
-  const std::string cmd = kBin.string() + " " + args + " --quiet > /dev/null 2>&1";
-  const int st = std::system(cmd.c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-nlohmann::json summary(const fs::path& dir) {
-  std::ifstream in(dir / "summary.json");
-  return nlohmann::json::parse(in);
+  return lbfea::fluid::test::run_fluid(args);
 }
 }  // namespace
 
